@@ -1,0 +1,28 @@
+# AmigoBot SH (ARIA params/amigo-sh.p; ../shared/spec/arcos.md). The robot of the paper.
+name: amigo-sh
+description: ActivMedia/MobileRobots AmigoBot (SH firmware, AmigOS)
+conversions:
+  angle: 0.001534      # rad per heading unit (2 pi / 4096)
+  distance: 1.0        # mm per position unit
+  velocity: 1.0        # mm/s per velocity unit
+  range: 1.0           # mm per sonar range unit
+  diff: 0.011
+radius_mm: 180
+width_mm: 279
+length_mm: 330
+max_velocity_mm_s: 1000
+max_rot_velocity_deg_s: 300
+max_range_mm: 5000
+sonar_cycle_ms: 40
+# index = sonar number: [x_mm, y_mm, heading_deg], x forward, y left
+sonars:
+  - [70, 100, 90]
+  - [125, 75, 41]
+  - [144, 30, 15]
+  - [144, -30, -15]
+  - [120, -75, -41]
+  - [70, -100, -90]
+  - [-146, -58, -145]
+  - [-146, 58, 145]
+# the paper used the six front transducers
+used_sonars: [0, 1, 2, 3, 4, 5]

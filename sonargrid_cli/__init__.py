@@ -1,0 +1,10 @@
+"""sonargrid: sonar occupancy-grid experiments.
+
+Data flow, one sub-package per stage: ``logs`` (sonar logs and robot profiles) ->
+``geometry`` (grids, sensor poses, the reading/cell table) -> ``models`` (sensor
+models) -> ``fusion`` (evidence combination) -> ``metrics`` (map goodness) ->
+``sweep`` (parameter sweeps) -> ``render``/``report``; ``sim`` and ``arcos`` produce
+logs; ``cli`` is the thin command-line layer.
+"""
+
+__version__ = "0.1.0"

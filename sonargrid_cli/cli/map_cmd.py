@@ -1,0 +1,95 @@
+"""``sonargrid map``: one map of one log, to look at."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..errors import ParameterError
+from ..logs import read_log
+from ..mapping import grid_for_log, map_log, model_for_log
+from ..models import PARAMETER_NAMES
+from .common import one_line_errors, parse_pair
+
+
+def _parse_sets(values: tuple[str, ...]) -> dict:
+    params = {}
+    for item in values:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise click.BadParameter(f"expected NAME=VALUE (got {item!r})", param_hint="--set")
+        try:
+            params[name.strip()] = float(value)
+        except ValueError:
+            raise click.BadParameter(f"{name}: {value!r} is not a number", param_hint="--set") from None
+    return params
+
+
+def _parse_sonars(value: str | None):
+    if value is None:
+        return None
+    try:
+        return [int(v) for v in value.split(",") if v.strip()]
+    except ValueError:
+        raise click.BadParameter(f"expected comma-separated sonar numbers (got {value!r})",
+                                 param_hint="--sonars") from None
+
+
+@click.command("map")
+@click.argument("log", type=click.Path(path_type=Path))
+@click.option("--model", type=click.Choice(sorted(PARAMETER_NAMES)), default="proposed", show_default=True,
+              help="Sensor model: the paper's parameterised model or Murphy's standard model.")
+@click.option("--set", "sets", multiple=True, metavar="NAME=VALUE",
+              help="A model parameter (repeatable): p1..p5 for proposed (defaults 0.02, 0.15, 1.0, 0.98, 15); "
+                   "beta, tolerance, max_occupied, max_range for standard.")
+@click.option("--resolution", type=float, default=0.1, show_default=True, help="Cell size, metres.")
+@click.option("--size", metavar="NXxNY", help="Grid size in cells, e.g. 100x100 (default: fitted to the log).")
+@click.option("--origin", metavar="X0,Y0", help="Lower-left corner of the grid, metres (default: centred).")
+@click.option("--sonars", metavar="LIST", help="Use only these sonars, e.g. 0,1,2,3,4,5 (default: all).")
+@click.option("--max-range-policy", type=click.Choice(["drop", "free"]), default="drop", show_default=True,
+              help="No-echo readings: ignored, or taken as empty space up to max range.")
+@click.option("--npy", type=click.Path(path_type=Path), help="Save the posterior grid (float64, shape (ny, nx)).")
+@click.option("--png", type=click.Path(path_type=Path), help="Save a picture of the map.")
+@one_line_errors
+def map_command(log, model, sets, resolution, size, origin, sonars, max_range_policy, npy, png):
+    """Build one evidence-grid map of LOG with a sensor model.
+
+    \b
+    Example:
+      sonargrid map sonargrid_cli/data/paper-room/run-1.sonarlog --set p5=10 --png map.png
+    """
+    params = _parse_sets(sets)
+    size = parse_pair(size, "x", int, "--size")
+    origin = parse_pair(origin, ",", float, "--origin")
+    sonar_list = _parse_sonars(sonars)
+    if resolution <= 0:
+        raise click.BadParameter("must be > 0", param_hint="--resolution")
+    if size is not None and min(size) < 1:
+        raise click.BadParameter("both sizes must be at least 1", param_hint="--size")
+    sonar_log = read_log(log)
+    if sonar_list is not None:
+        sonar_log = sonar_log.select_sonars(sonar_list)
+    model_obj = model_for_log(model, params, sonar_log, resolution)
+    grid = grid_for_log(sonar_log, resolution, size, origin)
+    result = map_log(sonar_log, model_obj, grid, max_range_policy)
+    posterior = result.posterior
+    described = ", ".join(f"{k}={v:g}" for k, v in zip(PARAMETER_NAMES[model], model_obj.params()))
+    click.echo(f"{log}: {len(sonar_log)} readings, grid {grid.nx}x{grid.ny} at {grid.resolution:g} m, "
+               f"{model} model ({described}); known cells {int(np.sum(posterior != 0.5))}")
+    if npy is not None:
+        _write(npy, lambda p: np.save(p, posterior))
+        click.echo(f"wrote {npy}")
+    if png is not None:
+        from ..render import save_map_png
+
+        _write(png, lambda p: save_map_png(p, posterior, grid, f"{log.name}: {model} model, {described}"))
+        click.echo(f"wrote {png}")
+
+
+def _write(path: Path, save) -> None:
+    try:
+        save(path)
+    except OSError as exc:
+        raise ParameterError(f"{path}: cannot write: {exc.strerror}") from None

@@ -1,0 +1,84 @@
+"""The map grid: resolution, size and origin, and fitting one to a log."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A grid of ``nx`` x ``ny`` square cells of ``resolution`` metres, lower-left corner at (x0, y0).
+
+    Arrays are indexed ``grid[iy, ix]``; cell (ix, iy) has its centre at
+    (x0 + (ix + 0.5) * resolution, y0 + (iy + 0.5) * resolution) in the log's frame.
+    """
+
+    resolution: float
+    nx: int
+    ny: int
+    x0: float = 0.0
+    y0: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.resolution) and self.resolution > 0):
+            raise ParameterError(f"grid resolution must be > 0 metres (got {self.resolution})")
+        if int(self.nx) != self.nx or int(self.ny) != self.ny or self.nx < 1 or self.ny < 1:
+            raise ParameterError(f"grid size must be positive whole numbers (got {self.nx} x {self.ny})")
+        if not (np.isfinite(self.x0) and np.isfinite(self.y0)):
+            raise ParameterError("grid origin must be finite")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.ny, self.nx)
+
+    @property
+    def n_cells(self) -> int:
+        return self.nx * self.ny
+
+    @property
+    def extent(self) -> tuple[float, float, float, float]:
+        """(left, right, bottom, top) in metres, as matplotlib's ``imshow`` wants it."""
+        return (self.x0, self.x0 + self.nx * self.resolution, self.y0, self.y0 + self.ny * self.resolution)
+
+    def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """x and y of every cell centre, each of shape (ny, nx)."""
+        xs = self.x0 + (np.arange(self.nx) + 0.5) * self.resolution
+        ys = self.y0 + (np.arange(self.ny) + 0.5) * self.resolution
+        return np.meshgrid(xs, ys)
+
+    def to_dict(self) -> dict:
+        return {"resolution": self.resolution, "size": [self.nx, self.ny], "origin": [self.x0, self.y0]}
+
+
+def fit_grid(points_x_m: np.ndarray, points_y_m: np.ndarray, resolution: float,
+             size: tuple[int, int] | None = None, origin: tuple[float, float] | None = None,
+             margin_cells: int = 2) -> Grid:
+    """A grid covering the given points (poses and reading end points), with a margin.
+
+    Given ``size`` and no ``origin``, the grid is centred on the points; given both,
+    they are used as they are.
+    """
+    if resolution is None or not resolution > 0:
+        raise ParameterError(f"grid resolution must be > 0 metres (got {resolution})")
+    xs = np.asarray(points_x_m, dtype=float)
+    ys = np.asarray(points_y_m, dtype=float)
+    if xs.size == 0:
+        lo_x = hi_x = lo_y = hi_y = 0.0
+    else:
+        lo_x, hi_x, lo_y, hi_y = xs.min(), xs.max(), ys.min(), ys.max()
+    if size is None:
+        nx = int(np.ceil((hi_x - lo_x) / resolution)) + 2 * margin_cells
+        ny = int(np.ceil((hi_y - lo_y) / resolution)) + 2 * margin_cells
+        nx, ny = max(nx, 1), max(ny, 1)
+    else:
+        nx, ny = int(size[0]), int(size[1])
+    if origin is None:
+        x0 = (lo_x + hi_x) / 2 - nx * resolution / 2
+        y0 = (lo_y + hi_y) / 2 - ny * resolution / 2
+    else:
+        x0, y0 = float(origin[0]), float(origin[1])
+    return Grid(resolution, nx, ny, x0, y0)

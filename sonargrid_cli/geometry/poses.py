@@ -1,0 +1,44 @@
+"""Sensor poses: each reading's robot pose composed with its transducer's mount."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..logs import SonarLog
+
+
+@dataclass(frozen=True)
+class Readings:
+    """Per reading: sensor position (m), acoustic-axis heading (rad), range (m), and no-echo flag."""
+
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
+    range_m: np.ndarray
+    no_echo: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+    def end_points(self) -> tuple[np.ndarray, np.ndarray]:
+        return (self.x + self.range_m * np.cos(self.heading), self.y + self.range_m * np.sin(self.heading))
+
+
+def sensor_readings(log: SonarLog) -> Readings:
+    """Where each transducer was and where it pointed when it fired, in the log's frame.
+
+    A reading at or beyond the log's maximum range is flagged as no echo.
+    """
+    frame = log.frame
+    mounts = log.mounts
+    sonar = frame["sonar"].to_numpy()
+    mx, my, mh = (mounts[sonar, i] for i in range(3))
+    th = np.deg2rad(frame["th_deg"].to_numpy())
+    c, s = np.cos(th), np.sin(th)
+    x = (frame["x_mm"].to_numpy() + c * mx - s * my) / 1000.0
+    y = (frame["y_mm"].to_numpy() + s * mx + c * my) / 1000.0
+    heading = th + np.deg2rad(mh)
+    range_mm = frame["range_mm"].to_numpy()
+    return Readings(x, y, heading, range_mm / 1000.0, range_mm >= log.max_range_mm)

@@ -1,0 +1,15 @@
+"""Sonar logs (one format for recorded, simulated and imported logs) and robot profiles."""
+
+from .robots import RobotProfile, load_robot
+from .sonarlog import COLUMNS, TRUE_COLUMNS, SonarLog, SonarLogWriter, read_log, write_log
+
+__all__ = [
+    "COLUMNS",
+    "TRUE_COLUMNS",
+    "RobotProfile",
+    "SonarLog",
+    "SonarLogWriter",
+    "load_robot",
+    "read_log",
+    "write_log",
+]

@@ -1,0 +1,76 @@
+"""Robot profiles: sonar mounts and ARCOS conversion factors, from ``configs/robots``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from ..errors import InputError
+from ..resources import CONFIGS_DIR
+
+ROBOTS_DIR = CONFIGS_DIR / "robots"
+
+
+@dataclass(frozen=True)
+class RobotProfile:
+    """What the rest of the tool needs to know about one robot model."""
+
+    name: str
+    sonars: tuple[tuple[float, float, float], ...]  # (x_mm, y_mm, heading_deg) per sonar
+    used_sonars: tuple[int, ...]
+    conversions: dict = field(default_factory=dict)
+    radius_mm: float = 180.0
+    max_velocity_mm_s: float = 1000.0
+    max_rot_velocity_deg_s: float = 300.0
+    max_range_mm: float = 5000.0
+    sonar_cycle_ms: float = 40.0
+    description: str = ""
+
+    def conversion(self, key: str) -> float:
+        return float(self.conversions[key])
+
+
+def available_robots() -> list[str]:
+    return sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml"))
+
+
+def load_robot(name_or_path: str | Path) -> RobotProfile:
+    """Load a profile by name (``amigo-sh``) or by path to a YAML file."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        path = ROBOTS_DIR / f"{name_or_path}.yaml"
+        if not path.is_file():
+            raise InputError(
+                None, f"unknown robot {name_or_path!r} (known: {', '.join(available_robots())})"
+            )
+    if not path.is_file():
+        raise InputError(path, "no such robot file")
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise InputError(path, f"not valid YAML: {exc}") from None
+    if not isinstance(doc, dict):
+        raise InputError(path, "a robot file must be a YAML mapping")
+    try:
+        sonars = tuple(tuple(float(v) for v in mount) for mount in doc["sonars"])
+        if any(len(m) != 3 for m in sonars):
+            raise ValueError("each sonar needs [x_mm, y_mm, heading_deg]")
+        used = tuple(int(i) for i in doc.get("used_sonars", range(len(sonars))))
+        if any(not 0 <= i < len(sonars) for i in used):
+            raise ValueError("used_sonars names a sonar the robot does not have")
+        return RobotProfile(
+            name=str(doc["name"]),
+            sonars=sonars,
+            used_sonars=used,
+            conversions=dict(doc.get("conversions", {})),
+            radius_mm=float(doc.get("radius_mm", 180)),
+            max_velocity_mm_s=float(doc.get("max_velocity_mm_s", 1000)),
+            max_rot_velocity_deg_s=float(doc.get("max_rot_velocity_deg_s", 300)),
+            max_range_mm=float(doc.get("max_range_mm", 5000)),
+            sonar_cycle_ms=float(doc.get("sonar_cycle_ms", 40)),
+            description=str(doc.get("description", "")),
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(path, f"bad robot profile: {exc}") from None

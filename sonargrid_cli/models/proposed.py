@@ -1,0 +1,100 @@
+"""The paper's parameterised sensor model (P1..P5), as fixed in spec/sensor-models.md."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..errors import ParameterError
+
+PROPOSED = 1  # model code understood by the compiled kernels
+
+
+@njit(cache=True)
+def proposed_value(r, alpha, s, free, p1, p2, p3, p4, p5):
+    """P(s|O) of one cell: r and s in cells, alpha in degrees; 0.5 where it says nothing.
+
+    ``free`` marks a max-range reading kept as empty-space evidence: Region 2 runs
+    up to s and there is no Region 1.
+    """
+    if alpha > p5:
+        return 0.5
+    if free:
+        if r >= s:
+            return 0.5
+        on_axis = p1 + (0.5 - p2 - p1) * r / s
+    elif abs(r - s) <= p3:
+        on_axis = p4 - (p4 - (0.5 + p2)) * abs(r - s) / p3
+    elif r < s - p3:
+        on_axis = p1 + (0.5 - p2 - p1) * r / (s - p3)
+    else:
+        return 0.5
+    return (p5 - alpha) / p5 * (on_axis - 0.5) + 0.5
+
+
+@dataclass(frozen=True)
+class ParameterizedModel:
+    """The proposed model. Defaults are the paper's Figure 6 set.
+
+    Parameters
+    ----------
+    p1 : float
+        Lowest ("most empty") probability in Region 2, on the axis at r = 0.
+    p2 : float
+        Margin between known and unknown on the axis: Region 2 ends at 0.5 - p2,
+        Region 1 starts at 0.5 + p2.
+    p3 : float
+        Half-width of Region 1, in cells (Table 1 lists 2 * p3).
+    p4 : float
+        Highest probability, at r = s on the axis.
+    p5 : float
+        Half-width of the cone, degrees.
+    """
+
+    p1: float = 0.02
+    p2: float = 0.15
+    p3: float = 1.0
+    p4: float = 0.98
+    p5: float = 15.0
+
+    code = PROPOSED
+    name = "proposed"
+
+    def __post_init__(self) -> None:
+        for key in ("p1", "p2", "p3", "p4", "p5"):
+            value = getattr(self, key)
+            if not np.isfinite(value):
+                raise ParameterError(f"{key} must be a finite number (got {value!r})")
+        if not 0.0 < self.p1 < 0.5:
+            raise ParameterError(f"p1 must lie in (0, 0.5) (got {self.p1})")
+        if not 0.0 <= self.p2 < 0.5:
+            raise ParameterError(f"p2 must lie in [0, 0.5) (got {self.p2})")
+        if self.p1 > 0.5 - self.p2:
+            raise ParameterError(f"p1 must not exceed 0.5 - p2 = {0.5 - self.p2:g} (got {self.p1})")
+        if not self.p3 > 0.0:
+            raise ParameterError(f"p3 must be > 0 cells (got {self.p3})")
+        if not 0.5 < self.p4 < 1.0:
+            raise ParameterError(f"p4 must lie in (0.5, 1) (got {self.p4})")
+        if self.p4 < 0.5 + self.p2:
+            raise ParameterError(f"p4 must be at least 0.5 + p2 = {0.5 + self.p2:g} (got {self.p4})")
+        if not 0.0 < self.p5 <= 180.0:
+            raise ParameterError(f"p5 must lie in (0, 180] degrees (got {self.p5})")
+
+    @property
+    def cone_deg(self) -> float:
+        return self.p5
+
+    @property
+    def region1_halfwidth(self) -> float:
+        return self.p3
+
+    def params(self) -> np.ndarray:
+        return np.array([self.p1, self.p2, self.p3, self.p4, self.p5], dtype=np.float64)
+
+    def p_occupied(self, r, alpha, s, free=False) -> np.ndarray:
+        """P(s|O) with broadcasting: r and s in cells, alpha in degrees (0 <= alpha <= 180)."""
+        from .evaluate import evaluate  # evaluate imports this module
+
+        return evaluate(self.code, self.params(), r, alpha, s, free)

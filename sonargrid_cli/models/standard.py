@@ -1,0 +1,90 @@
+"""Murphy's standard sonar model (the paper's eqs. 1-4), as fixed in spec/sensor-models.md."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..errors import ParameterError
+
+STANDARD = 2  # model code understood by the compiled kernels
+
+
+@njit(cache=True)
+def standard_value(r, alpha, s, free, beta, tolerance, max_occupied, max_range):
+    """P(s|O) of one cell: r, s and max_range in cells, alpha and beta in degrees.
+
+    Region 1 peaks at its near edge, and P(s|O) is exactly 0 at r = 0 on the axis:
+    the defects the paper criticises, kept on purpose. ``free`` (a max-range reading
+    kept as empty evidence) gives Region 2 up to s and no Region 1.
+    """
+    if alpha > beta:
+        return 0.5
+    strength = ((max_range - r) / max_range + (beta - alpha) / beta) / 2.0
+    if free:
+        if r < s:
+            return 1.0 - strength
+        return 0.5
+    if abs(r - s) <= tolerance:
+        return strength * max_occupied
+    if r < s - tolerance:
+        return 1.0 - strength
+    return 0.5
+
+
+@dataclass(frozen=True)
+class StandardModel:
+    """Murphy's model; ``max_range`` (cells) defaults to the log's maximum range.
+
+    Parameters
+    ----------
+    beta : float
+        Half-width of the cone, degrees.
+    tolerance : float
+        Half-width of Region 1, cells.
+    max_occupied : float
+        Scale of Region 1 (< 1, so no cell is ever certain).
+    max_range : float
+        R of eqs. 1 and 4, cells.
+    """
+
+    beta: float = 15.0
+    tolerance: float = 1.0
+    max_occupied: float = 0.98
+    max_range: float = 50.0
+
+    code = STANDARD
+    name = "standard"
+
+    def __post_init__(self) -> None:
+        for key in ("beta", "tolerance", "max_occupied", "max_range"):
+            value = getattr(self, key)
+            if not np.isfinite(value):
+                raise ParameterError(f"{key} must be a finite number (got {value!r})")
+        if not 0.0 < self.beta <= 180.0:
+            raise ParameterError(f"beta must lie in (0, 180] degrees (got {self.beta})")
+        if not self.tolerance > 0.0:
+            raise ParameterError(f"tolerance must be > 0 cells (got {self.tolerance})")
+        if not 0.0 < self.max_occupied < 1.0:
+            raise ParameterError(f"max_occupied must lie in (0, 1) (got {self.max_occupied})")
+        if not self.max_range > 0.0:
+            raise ParameterError(f"max_range must be > 0 cells (got {self.max_range})")
+
+    @property
+    def cone_deg(self) -> float:
+        return self.beta
+
+    @property
+    def region1_halfwidth(self) -> float:
+        return self.tolerance
+
+    def params(self) -> np.ndarray:
+        return np.array([self.beta, self.tolerance, self.max_occupied, self.max_range], dtype=np.float64)
+
+    def p_occupied(self, r, alpha, s, free=False) -> np.ndarray:
+        """P(s|O) with broadcasting: r, s in cells, alpha in degrees (0 <= alpha <= 180)."""
+        from .evaluate import evaluate  # evaluate imports this module
+
+        return evaluate(self.code, self.params(), r, alpha, s, free)

@@ -1,0 +1,198 @@
+"""Scores against a known true map: the yardstick for the ground-free measures.
+
+``truth`` is a boolean (or 0/1) grid of the same shape as the map, True where the
+world is occupied.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from ._validate import as_grid, as_truth, check_int, check_same_shape, check_threshold
+
+__all__ = [
+    "MAP_SCORE_CLIP",
+    "OccupiedScores",
+    "map_score_cells",
+    "map_score",
+    "baron_correlation",
+    "occupied_scores",
+    "occupied_f1",
+]
+
+#: Map-score probabilities are clipped to [MAP_SCORE_CLIP, 1 - MAP_SCORE_CLIP], so
+#: a confident wrong cell costs about log2(1e-6) = -19.9 bits instead of -inf.
+MAP_SCORE_CLIP = 1e-6
+
+
+def _pair(p, truth):
+    g = as_grid(p, "p")
+    t = as_truth(truth)
+    check_same_shape(g, t, "p", "truth")
+    return g, t
+
+
+def map_score_cells(p, truth) -> np.ndarray:
+    """Martin and Moravec's map score of every cell.
+
+    Parameters
+    ----------
+    p : (ny, nx) array_like of float
+        Posterior grid, values in [0, 1].
+    truth : (ny, nx) array_like of bool or {0, 1}
+        True occupancy.
+
+    Returns
+    -------
+    score : ndarray of float64, same shape
+        ``1 + log2(p t + (1 - p)(1 - t))`` with ``p`` clipped to
+        [MAP_SCORE_CLIP, 1 - MAP_SCORE_CLIP]: about 1 for a right, certain cell, 0
+        for an unknown one (0.5), negative for a wrong one.
+    """
+    g, t = _pair(p, truth)
+    pc = np.clip(g, MAP_SCORE_CLIP, 1.0 - MAP_SCORE_CLIP)
+    return 1.0 + np.log2(np.where(t, pc, 1.0 - pc))
+
+
+def map_score(p, truth) -> float:
+    """Martin and Moravec's map score: the sum of :func:`map_score_cells`.
+
+    Higher is better; the best possible is just under the number of cells.
+
+    References
+    ----------
+    M. C. Martin and H. P. Moravec, "Robot evidence grids", CMU-RI-TR-96-06, 1996.
+
+    Examples
+    --------
+    >>> map_score([[0.5, 0.5]], [[1, 0]])
+    0.0
+    """
+    return float(map_score_cells(p, truth).sum())
+
+
+def baron_correlation(p, truth) -> float:
+    """Baron's cross-correlation: Pearson's r of the map and the truth over the cells.
+
+    Parameters
+    ----------
+    p : (ny, nx) array_like of float
+    truth : (ny, nx) array_like of bool or {0, 1}
+
+    Returns
+    -------
+    float
+        In [-1, 1], higher is better. NaN when either grid is constant (including
+        grids of fewer than two cells), where the correlation is undefined.
+    """
+    g, t = _pair(p, truth)
+    x = g.ravel()
+    y = t.ravel().astype(np.float64)
+    if x.size < 2:
+        return float("nan")
+    dx = x - x.mean()
+    dy = y - y.mean()
+    sxx = float(dx @ dx)
+    syy = float(dy @ dy)
+    if sxx == 0.0 or syy == 0.0:
+        return float("nan")
+    r = float(dx @ dy) / np.sqrt(sxx * syy)
+    return float(np.clip(r, -1.0, 1.0))
+
+
+@dataclass(frozen=True)
+class OccupiedScores:
+    """Occupied-cell precision, recall and F1 with a distance tolerance.
+
+    Attributes
+    ----------
+    precision : float
+        Share of predicted occupied cells with a true occupied cell within the
+        tolerance (NaN when nothing is predicted occupied).
+    recall : float
+        Share of true occupied cells with a predicted occupied cell within the
+        tolerance (NaN when nothing is truly occupied).
+    f1 : float
+        Harmonic mean of the two; see :func:`occupied_scores` for the edge cases.
+    n_predicted, n_true : int
+        Number of predicted and of true occupied cells.
+    """
+
+    precision: float
+    recall: float
+    f1: float
+    n_predicted: int
+    n_true: int
+
+
+def occupied_scores(p, truth, threshold: float = 0.5, tolerance: int = 1) -> OccupiedScores:
+    """Precision, recall and F1 of the occupied cells, forgiving small offsets.
+
+    Parameters
+    ----------
+    p : (ny, nx) array_like of float
+        Posterior grid; a cell is predicted occupied when ``p > threshold``
+        (strictly, so unknown cells at 0.5 are not occupied).
+    truth : (ny, nx) array_like of bool or {0, 1}
+    threshold : float, optional
+    tolerance : int, optional
+        k >= 0: a match may be up to k cells away in Chebyshev distance (the
+        (2k + 1) x (2k + 1) neighbourhood, clipped at the map border). 0 demands
+        the same cell.
+
+    Returns
+    -------
+    OccupiedScores
+
+    Notes
+    -----
+    precision = |{predicted cells with a true cell within k}| / |predicted|,
+    recall = |{true cells with a predicted cell within k}| / |true|,
+    F1 = 2 precision recall / (precision + recall), and 0 when both are 0.
+    With k > 0 the two numerators can differ (one wall cell can match several
+    predicted cells), so F1 is computed from precision and recall, not from a
+    single TP count. Edge cases: nothing predicted and nothing true gives F1 NaN
+    (nothing to score); exactly one of them empty gives F1 0.
+    """
+    g, t = _pair(p, truth)
+    thr = check_threshold(threshold)
+    k = check_int(tolerance, "tolerance", 0)
+    pred = g > thr
+    n_pred = int(np.count_nonzero(pred))
+    n_true = int(np.count_nonzero(t))
+    near_true = _dilate(t, k)
+    near_pred = _dilate(pred, k)
+    precision = np.count_nonzero(pred & near_true) / n_pred if n_pred else float("nan")
+    recall = np.count_nonzero(t & near_pred) / n_true if n_true else float("nan")
+    if n_pred == 0 and n_true == 0:
+        f1 = float("nan")
+    elif n_pred == 0 or n_true == 0:
+        f1 = 0.0
+    elif precision + recall == 0.0:
+        f1 = 0.0
+    else:
+        f1 = 2.0 * precision * recall / (precision + recall)
+    return OccupiedScores(float(precision), float(recall), float(f1), n_pred, n_true)
+
+
+def occupied_f1(p, truth, threshold: float = 0.5, tolerance: int = 1) -> float:
+    """Occupied-cell F1 with a tolerance of ``tolerance`` cells; see :func:`occupied_scores`.
+
+    Examples
+    --------
+    >>> occupied_f1([[0.9, 0.1, 0.1]], [[0, 1, 0]], tolerance=1)  # one cell off
+    1.0
+    >>> occupied_f1([[0.9, 0.1, 0.1]], [[0, 1, 0]], tolerance=0)
+    0.0
+    """
+    return occupied_scores(p, truth, threshold, tolerance).f1
+
+
+def _dilate(mask: np.ndarray, k: int) -> np.ndarray:
+    if k == 0 or mask.size == 0:
+        return mask.copy()
+    size = 2 * k + 1
+    return ndimage.maximum_filter(mask.astype(np.uint8), size=size, mode="constant", cval=0) > 0

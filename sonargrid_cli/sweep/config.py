@@ -1,0 +1,844 @@
+"""Sweep configuration: read a YAML file, check every field, expand the points.
+
+A sweep config names the logs, the grid, the sensor model, the parameter sweep,
+the metrics and how to run. :func:`load_config` reads one from disk (with YAML
+line numbers in its error messages), :func:`parse_config` checks an already
+loaded mapping. Both return a frozen :class:`SweepConfig`; every problem is an
+:class:`~sonargrid_cli.errors.InputError` whose message names the file, the line
+(when known), the key path and what is wrong, e.g.::
+
+    configs/paper.yaml:12: parameters.p2.step: must be > 0 (got 0)
+
+Keys
+----
+``name`` (str, default: the file's stem)
+    Run directory name, ``runs/<name>/``: letters, digits, ``.``, ``_``, ``-``.
+``logs`` (mapping, required)
+    ``a``: the log to map (required); ``b``: a second run of the same drive for
+    two-run agreement (optional; must be a different file). Relative paths are
+    resolved against the config file's directory.
+``sonars`` (list of distinct ints >= 0, default: every sonar in the log)
+``grid`` (mapping, optional)
+    ``resolution`` metres per cell (> 0, default 0.1); ``size`` ``[nx, ny]``
+    (ints > 0) and ``origin`` ``[x0, y0]`` metres (lower-left corner): each is
+    fitted to the log when left out (``None`` here).
+``model`` (``proposed`` | ``standard``, default ``proposed``)
+``max_range_policy`` (``drop`` | ``free``, default ``drop``)
+``parameters`` (mapping, optional)
+    One entry per model parameter (see :data:`MODELS`); each is a scalar, a
+    non-empty list of distinct numbers, a range ``{min, max, step}`` (inclusive
+    of ``max`` within 1e-9 steps, values rounded to 12 significant digits), or a
+    tie: a string expression over other parameters (see
+    :mod:`sonargrid_cli.sweep.expressions`). A parameter not given takes its
+    default. The standard model's ``max_range`` has no default here (``None``):
+    the runner takes it from the log's ``max_range_mm / resolution``; it is a
+    column of :meth:`SweepConfig.points` only when the config gives it.
+``metrics`` (mapping, optional)
+    ``threshold`` in (0, 1), default 0.5; ``window`` ``[m, n]`` odd ints >= 1,
+    not both 1, default ``[3, 3]``; ``bins`` int >= 1, default 14.
+``truth`` (path, optional)
+    A world YAML (``.yaml``/``.yml``) or a truth raster ``.npy`` with a
+    ``.yaml`` of the same stem beside it.
+``jobs`` (int >= 1 or null = all cores)
+``backend`` (``loky`` | ``dask``, default ``loky``)
+``scheduler`` (``tcp://HOST:PORT`` or null)
+    Only with ``backend: dask``. ``backend: dask`` without a scheduler is
+    allowed and means a local cluster started by the runner.
+
+The points are the Cartesian product of the free (non-tied) parameters in the
+order they are written (the first written varies slowest, as in
+:func:`itertools.product`); ties are evaluated per point in dependency order
+and rounded like range values. Model constraints are checked on every point.
+"""
+
+from __future__ import annotations
+
+import difflib
+import itertools
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from sonargrid_cli.errors import InputError, ParameterError
+from sonargrid_cli.sweep.expressions import Expression, ExpressionError, parse_expression
+
+__all__ = [
+    "MODELS",
+    "MAX_POINTS",
+    "ModelSpec",
+    "Constraint",
+    "ParameterSpec",
+    "LogPaths",
+    "GridSpec",
+    "MetricsSpec",
+    "SweepConfig",
+    "load_config",
+    "parse_config",
+]
+
+#: Refuse sweeps larger than this (points).
+MAX_POINTS = 1_000_000
+#: Significant digits kept for range values and tie results.
+SIGNIFICANT_DIGITS = 12
+#: Slack on non-strict cross-parameter inequalities (float round-off).
+_EPS = 1e-12
+
+TOP_KEYS = (
+    "name", "logs", "sonars", "grid", "model", "max_range_policy",
+    "parameters", "metrics", "truth", "jobs", "backend", "scheduler",
+)
+LOG_KEYS = ("a", "b")
+GRID_KEYS = ("resolution", "size", "origin")
+METRIC_KEYS = ("threshold", "window", "bins")
+RANGE_KEYS = ("min", "max", "step")
+MAX_RANGE_POLICIES = ("drop", "free")
+BACKENDS = ("loky", "dask")
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+_SCHEDULER_RE = re.compile(r"^tcp://(?P<host>[^\s:/]+|\[[0-9A-Fa-f:]+\]):(?P<port>\d{1,5})$")
+
+
+# --------------------------------------------------------------------------- models
+
+@dataclass(frozen=True)
+class Constraint:
+    """One invariant over a point: ``test(columns) -> bool array`` (True = valid)."""
+
+    text: str
+    names: tuple[str, ...]
+    test: Callable[[Mapping[str, np.ndarray]], np.ndarray] = field(repr=False, compare=False)
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """A sensor model's parameters in model order, their defaults and constraints.
+
+    A default of ``None`` means "resolved later, not by the config" (the standard
+    model's ``max_range``).
+    """
+
+    name: str
+    parameters: tuple[str, ...]
+    defaults: Mapping[str, float | None]
+    constraints: tuple[Constraint, ...]
+
+
+def _c(text: str, names: str, test: Callable[..., np.ndarray]) -> Constraint:
+    return Constraint(text, tuple(names.split()), test)
+
+
+MODELS: Mapping[str, ModelSpec] = {
+    "proposed": ModelSpec(
+        name="proposed",
+        parameters=("p1", "p2", "p3", "p4", "p5"),
+        defaults={"p1": 0.02, "p2": 0.15, "p3": 1.0, "p4": 0.98, "p5": 15.0},
+        constraints=(
+            _c("0 < p1 < 0.5", "p1", lambda v: (v["p1"] > 0) & (v["p1"] < 0.5)),
+            _c("0 <= p2 < 0.5", "p2", lambda v: (v["p2"] >= 0) & (v["p2"] < 0.5)),
+            _c("p3 > 0", "p3", lambda v: v["p3"] > 0),
+            _c("0.5 < p4 < 1", "p4", lambda v: (v["p4"] > 0.5) & (v["p4"] < 1)),
+            _c("0 < p5 <= 180", "p5", lambda v: (v["p5"] > 0) & (v["p5"] <= 180)),
+            _c("p1 <= 0.5 - p2", "p1 p2", lambda v: v["p1"] <= 0.5 - v["p2"] + _EPS),
+            _c("0.5 + p2 <= p4", "p4 p2", lambda v: 0.5 + v["p2"] <= v["p4"] + _EPS),
+        ),
+    ),
+    "standard": ModelSpec(
+        name="standard",
+        parameters=("beta", "tolerance", "max_occupied", "max_range"),
+        defaults={"beta": 15.0, "tolerance": 1.0, "max_occupied": 0.98, "max_range": None},
+        constraints=(
+            _c("0 < beta <= 180", "beta", lambda v: (v["beta"] > 0) & (v["beta"] <= 180)),
+            _c("tolerance > 0", "tolerance", lambda v: v["tolerance"] > 0),
+            _c("0 < max_occupied < 1", "max_occupied",
+               lambda v: (v["max_occupied"] > 0) & (v["max_occupied"] < 1)),
+            _c("max_range > 0", "max_range", lambda v: v["max_range"] > 0),
+        ),
+    ),
+}
+
+
+# --------------------------------------------------------------------------- pieces
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """How one model parameter is swept.
+
+    Attributes
+    ----------
+    name : str
+    kind : {'list', 'range', 'scalar', 'tie', 'default'}
+    values : tuple of float
+        The values of a free parameter (one value for 'scalar' and 'default');
+        empty for a tie.
+    expression : Expression or None
+        The tie, for kind 'tie'.
+    """
+
+    name: str
+    kind: str
+    values: tuple[float, ...] = ()
+    expression: Expression | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("list", "range", "scalar", "tie", "default"):
+            raise ParameterError(f"ParameterSpec.kind: unknown kind {self.kind!r}")
+        if (self.kind == "tie") != (self.expression is not None):
+            raise ParameterError(f"ParameterSpec {self.name}: a tie needs an expression, only a tie")
+        if self.kind != "tie" and not self.values:
+            raise ParameterError(f"ParameterSpec {self.name}: no values")
+
+    @property
+    def is_tie(self) -> bool:
+        return self.kind == "tie"
+
+
+@dataclass(frozen=True)
+class LogPaths:
+    """Absolute paths of the log to map (``a``) and the optional second run (``b``)."""
+
+    a: Path
+    b: Path | None = None
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """Grid geometry; ``size`` and ``origin`` of ``None`` are fitted to the log."""
+
+    resolution: float = 0.1
+    size: tuple[int, int] | None = None
+    origin: tuple[float, float] | None = None
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.resolution) and self.resolution > 0):
+            raise ParameterError(f"grid.resolution must be > 0, got {self.resolution}")
+        if self.size is not None and (len(self.size) != 2 or min(self.size) < 1):
+            raise ParameterError(f"grid.size must be two ints >= 1, got {self.size}")
+        if self.origin is not None and len(self.origin) != 2:
+            raise ParameterError(f"grid.origin must be two numbers, got {self.origin}")
+
+
+@dataclass(frozen=True)
+class MetricsSpec:
+    """Metric options: agreement threshold, derivative window, VSDNS histogram bins."""
+
+    threshold: float = 0.5
+    window: tuple[int, int] = (3, 3)
+    bins: int = 14
+
+    def __post_init__(self) -> None:
+        if not 0 < self.threshold < 1:
+            raise ParameterError(f"metrics.threshold must be in (0, 1), got {self.threshold}")
+        if len(self.window) != 2 or any(w < 1 or w % 2 == 0 for w in self.window) \
+                or self.window == (1, 1):
+            raise ParameterError(f"metrics.window must be two odd ints >= 1, not [1, 1]: {self.window}")
+        if self.bins < 1:
+            raise ParameterError(f"metrics.bins must be >= 1, got {self.bins}")
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """A checked sweep configuration. Build it with :func:`load_config` or :func:`parse_config`.
+
+    ``parameters`` lists every model parameter: those written in the config in
+    the order written, then the defaults in model order (the standard model's
+    ``max_range`` is left out when not given).
+    """
+
+    name: str
+    logs: LogPaths
+    sonars: tuple[int, ...] | None
+    grid: GridSpec
+    model: str
+    max_range_policy: str
+    parameters: tuple[ParameterSpec, ...]
+    metrics: MetricsSpec
+    truth: Path | None
+    jobs: int | None
+    backend: str
+    scheduler: str | None
+    source: Path | None = None
+    _points: np.ndarray = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Columns of :meth:`points`: the model's parameters in model order."""
+        present = {p.name for p in self.parameters}
+        return tuple(n for n in MODELS[self.model].parameters if n in present)
+
+    def parameter(self, name: str) -> ParameterSpec:
+        """The :class:`ParameterSpec` called ``name``."""
+        for p in self.parameters:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+    def count_points(self) -> int:
+        """Number of points: the product of the free parameters' value counts."""
+        return math.prod(len(p.values) for p in self.parameters if not p.is_tie)
+
+    def points(self) -> pd.DataFrame:
+        """One row per point (index ``point`` 0..N-1), columns in model order, float64."""
+        frame = pd.DataFrame(self._points.copy(), columns=list(self.parameter_names))
+        frame.index.name = "point"
+        return frame
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved config as plain YAML-safe data (absolute paths, ranges expanded
+        to lists, defaults filled in). :func:`parse_config` accepts it back unchanged."""
+        params: dict[str, Any] = {}
+        for p in self.parameters:
+            if p.is_tie:
+                params[p.name] = p.expression.text  # type: ignore[union-attr]
+            elif len(p.values) == 1 and p.kind in ("scalar", "default"):
+                params[p.name] = _plain(p.values[0])
+            else:
+                params[p.name] = [_plain(v) for v in p.values]
+        logs: dict[str, Any] = {"a": str(self.logs.a)}
+        if self.logs.b is not None:
+            logs["b"] = str(self.logs.b)
+        grid: dict[str, Any] = {"resolution": self.grid.resolution}
+        if self.grid.size is not None:
+            grid["size"] = list(self.grid.size)
+        if self.grid.origin is not None:
+            grid["origin"] = list(self.grid.origin)
+        return {
+            "name": self.name,
+            "logs": logs,
+            "sonars": None if self.sonars is None else list(self.sonars),
+            "grid": grid,
+            "model": self.model,
+            "max_range_policy": self.max_range_policy,
+            "parameters": params,
+            "metrics": {
+                "threshold": self.metrics.threshold,
+                "window": list(self.metrics.window),
+                "bins": self.metrics.bins,
+            },
+            "truth": None if self.truth is None else str(self.truth),
+            "jobs": self.jobs,
+            "backend": self.backend,
+            "scheduler": self.scheduler,
+        }
+
+
+def _plain(v: float) -> float:
+    """A plain Python float (never a numpy scalar), so yaml.safe_dump can write it."""
+    return float(v)
+
+
+def _round(x: float) -> float:
+    """Round to :data:`SIGNIFICANT_DIGITS` significant digits (0.15000000000000002 -> 0.15)."""
+    if x == 0 or not math.isfinite(x):
+        return float(x)
+    return float(f"{x:.{SIGNIFICANT_DIGITS}g}")
+
+
+# --------------------------------------------------------------------------- errors
+
+Key = tuple  # a key path: ("parameters", "p2", "step") or ("sonars", 3)
+
+
+class _Ctx:
+    """Where we are reading from: the source for messages, and YAML line marks."""
+
+    def __init__(self, source: Path | str | None, lines: Mapping[Key, int] | None):
+        self.source = source
+        self.lines = dict(lines or {})
+
+    def line(self, key: Key) -> int | None:
+        for n in range(len(key), -1, -1):
+            if key[:n] in self.lines:
+                return self.lines[key[:n]]
+        return None
+
+    def error(self, key: Key, reason: str) -> InputError:
+        return InputError(self.source, f"{_dotted(key)}: {reason}" if key else reason, self.line(key))
+
+
+def _dotted(key: Key) -> str:
+    out = ""
+    for k in key:
+        if isinstance(k, int):
+            out += f"[{k}]"
+        else:
+            out += ("." if out else "") + str(k)
+    return out
+
+
+def _suggest(word: str, choices: Sequence[str]) -> str:
+    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.5)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _check_keys(ctx: _Ctx, key: Key, data: Mapping, allowed: Sequence[str], what: str) -> None:
+    for k in data:
+        if not isinstance(k, str):
+            raise ctx.error(key, f"keys must be strings, got {k!r}")
+        if k not in allowed:
+            raise ctx.error(
+                key + (k,),
+                f"unknown {what} {k!r}{_suggest(k, allowed)}; allowed: {', '.join(allowed)}",
+            )
+
+
+def _type_name(v: Any) -> str:
+    return {type(None): "null", bool: "a boolean", str: "a string", list: "a list",
+            dict: "a mapping", int: "an integer", float: "a number"}.get(type(v), type(v).__name__)
+
+
+def _number(ctx: _Ctx, key: Key, v: Any) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        hint = ""
+        if isinstance(v, str):
+            try:
+                float(v)
+                hint = " (YAML 1.1 reads exponents without a dot, like 1e-3, as strings: write 1.0e-3)"
+            except ValueError:
+                pass
+        raise ctx.error(key, f"must be a number, got {_type_name(v)} {v!r}{hint}")
+    x = float(v)
+    if not math.isfinite(x):
+        raise ctx.error(key, f"must be a finite number, got {v!r}")
+    return x
+
+
+def _integer(ctx: _Ctx, key: Key, v: Any) -> int:
+    if isinstance(v, float) and v.is_integer():
+        v = int(v)
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ctx.error(key, f"must be an integer, got {_type_name(v)} {v!r}")
+    return v
+
+
+def _mapping(ctx: _Ctx, key: Key, v: Any) -> Mapping:
+    if not isinstance(v, Mapping):
+        raise ctx.error(key, f"must be a mapping, got {_type_name(v)} {v!r}")
+    return v
+
+
+def _choice(ctx: _Ctx, key: Key, v: Any, choices: Sequence[str]) -> str:
+    if not isinstance(v, str) or v not in choices:
+        hint = _suggest(v, choices) if isinstance(v, str) else ""
+        raise ctx.error(key, f"must be one of {', '.join(choices)}; got {v!r}{hint}")
+    return v
+
+
+def _pair(ctx: _Ctx, key: Key, v: Any, conv: Callable) -> tuple:
+    if not isinstance(v, (list, tuple)) or len(v) != 2:
+        raise ctx.error(key, f"must be a list of two values, got {v!r}")
+    return (conv(ctx, key + (0,), v[0]), conv(ctx, key + (1,), v[1]))
+
+
+# --------------------------------------------------------------------------- paths
+
+def _base_dir(source: Path | str | None) -> Path:
+    if source is None:
+        return Path.cwd()
+    return Path(os.path.abspath(Path(source).expanduser())).parent
+
+
+def _path(ctx: _Ctx, key: Key, v: Any, base: Path) -> Path:
+    if not isinstance(v, str) or not v.strip():
+        raise ctx.error(key, f"must be a path string, got {_type_name(v)} {v!r}")
+    p = Path(v).expanduser()
+    if not p.is_absolute():
+        p = base / p
+    return Path(os.path.normpath(p))
+
+
+def _must_exist(ctx: _Ctx, key: Key, p: Path) -> None:
+    if not p.exists():
+        raise ctx.error(key, f"file not found: {p}")
+    if not p.is_file():
+        raise ctx.error(key, f"not a file: {p}")
+
+
+# --------------------------------------------------------------------------- parameters
+
+def _parse_parameter(ctx: _Ctx, key: Key, name: str, v: Any) -> ParameterSpec:
+    if isinstance(v, str):
+        try:
+            expr = parse_expression(v)
+        except ExpressionError as exc:
+            raise ctx.error(key, f"bad tie: {exc}") from None
+        return ParameterSpec(name, "tie", expression=expr)
+    if isinstance(v, list):
+        if not v:
+            raise ctx.error(key, "empty list (give at least one value)")
+        values = tuple(_number(ctx, key + (i,), x) for i, x in enumerate(v))
+        seen: dict[float, int] = {}
+        for i, x in enumerate(values):
+            if x in seen:
+                raise ctx.error(key + (i,), f"duplicate value {v[i]!r} (also at [{seen[x]}])")
+            seen[x] = i
+        return ParameterSpec(name, "list", values=values)
+    if isinstance(v, Mapping):
+        _check_keys(ctx, key, v, RANGE_KEYS, "range key")
+        for k in RANGE_KEYS:
+            if k not in v:
+                raise ctx.error(key, f"range needs min, max and step; {k!r} is missing")
+        lo = _number(ctx, key + ("min",), v["min"])
+        hi = _number(ctx, key + ("max",), v["max"])
+        step = _number(ctx, key + ("step",), v["step"])
+        if step <= 0:
+            raise ctx.error(key + ("step",), f"must be > 0 (got {v['step']!r})")
+        if lo > hi:
+            raise ctx.error(key, f"min must be <= max (got min {v['min']!r} > max {v['max']!r})")
+        span = (hi - lo) / step
+        n = round(span)
+        if abs(span - n) > 1e-9 * max(1.0, span):
+            n = math.floor(span)
+        if n + 1 > MAX_POINTS:
+            raise ctx.error(key, f"range has {n + 1} values (more than {MAX_POINTS})")
+        values = tuple(_round(lo + i * step) for i in range(n + 1))
+        if len(set(values)) != len(values):
+            raise ctx.error(key + ("step",), f"step {step!r} is too small for 12 significant digits")
+        return ParameterSpec(name, "range", values=values)
+    return ParameterSpec(name, "scalar", values=(_number(ctx, key, v),))
+
+
+def _tie_order(ctx: _Ctx, specs: Mapping[str, ParameterSpec], spec: ModelSpec) -> list[str]:
+    """Ties in dependency order; errors on unknown names and cycles."""
+    ties = {n: p for n, p in specs.items() if p.is_tie}
+    for n, p in ties.items():
+        for ref in sorted(p.expression.names):  # type: ignore[union-attr]
+            if ref not in spec.parameters:
+                raise ctx.error(
+                    ("parameters", n),
+                    f"tie {p.expression.text!r} names unknown parameter {ref!r}"  # type: ignore[union-attr]
+                    f"{_suggest(ref, spec.parameters)}; model {spec.name!r} has "
+                    f"{', '.join(spec.parameters)}",
+                )
+            if ref not in specs:
+                raise ctx.error(
+                    ("parameters", n),
+                    f"tie {p.expression.text!r} uses {ref!r}, which has no value in the config "  # type: ignore[union-attr]
+                    f"(it is resolved from the log later); give {ref} explicitly",
+                )
+    order: list[str] = []
+    state: dict[str, int] = {}  # 1 = visiting, 2 = done
+
+    def visit(n: str, trail: list[str]) -> None:
+        if state.get(n) == 2 or n not in ties:
+            return
+        if state.get(n) == 1:
+            cycle = trail[trail.index(n):] + [n]
+            raise ctx.error(("parameters", cycle[0]), f"ties form a cycle: {' -> '.join(cycle)}")
+        state[n] = 1
+        for ref in sorted(ties[n].expression.names):  # type: ignore[union-attr]
+            visit(ref, trail + [n])
+        state[n] = 2
+        order.append(n)
+
+    for n in ties:
+        visit(n, [])
+    return order
+
+
+def _fmt_point(row: Mapping[str, float], names: Sequence[str]) -> str:
+    return ", ".join(f"{n}={row[n]:.12g}" for n in names)
+
+
+def _expand(ctx: _Ctx, specs: dict[str, ParameterSpec], spec: ModelSpec) -> np.ndarray:
+    """All points as an (N, k) float array, columns in model order; checks constraints."""
+    columns = [n for n in spec.parameters if n in specs]
+    free = [n for n in specs if not specs[n].is_tie]
+    count = math.prod(len(specs[n].values) for n in free)
+    if count > MAX_POINTS:
+        raise ctx.error(("parameters",), f"sweep has {count} points (more than {MAX_POINTS})")
+    order = _tie_order(ctx, specs, spec)
+    data: dict[str, np.ndarray] = {}
+    if free:
+        grids = np.array(list(itertools.product(*(specs[n].values for n in free))), dtype=float)
+        grids = grids.reshape(count, len(free))
+        for j, n in enumerate(free):
+            data[n] = grids[:, j]
+    for n in order:
+        data[n] = np.empty(count)
+    if order:
+        expressions = [(n, specs[n].expression) for n in order]
+        for i in range(count):
+            env = {n: float(data[n][i]) for n in free}
+            for n, expr in expressions:
+                try:
+                    env[n] = _round(expr.evaluate(env))  # type: ignore[union-attr]
+                except ExpressionError as exc:
+                    raise ctx.error(
+                        ("parameters", n),
+                        f"tie cannot be evaluated at point {i} ({_fmt_point(env, free)}): {exc}",
+                    ) from None
+                data[n][i] = env[n]
+    for c in spec.constraints:
+        if not all(n in data for n in c.names):
+            continue
+        ok = np.asarray(c.test(data), dtype=bool)
+        if not ok.all():
+            i = int(np.argmin(ok))
+            row = {n: float(data[n][i]) for n in columns}
+            raise ctx.error(
+                ("parameters", c.names[0]),
+                f"{c.text} fails at point {i} ({_fmt_point(row, columns)})",
+            )
+    if not columns:
+        return np.empty((count, 0))
+    return np.column_stack([data[n] for n in columns]).astype(float, copy=False)
+
+
+# --------------------------------------------------------------------------- top level
+
+def parse_config(
+    data: Any,
+    source: Path | str | None = None,
+    *,
+    check_files: bool = True,
+    lines: Mapping[Key, int] | None = None,
+) -> SweepConfig:
+    """Check a loaded config mapping and build a :class:`SweepConfig`.
+
+    Parameters
+    ----------
+    data : mapping
+        The config, as :func:`yaml.safe_load` returns it.
+    source : path, optional
+        The config file: named in error messages; relative paths in the config
+        are resolved against its directory (the working directory if None).
+    check_files : bool, optional
+        Also check that ``logs.a``, ``logs.b`` and ``truth`` exist (default True).
+        Turn off to validate a config whose data has not been generated yet.
+    lines : mapping, optional
+        Key path (tuple) -> 1-based YAML line, for messages (:func:`load_config`
+        fills it in).
+
+    Raises
+    ------
+    InputError
+        On anything wrong, naming the source, line, key path and reason.
+    """
+    ctx = _Ctx(source, lines)
+    if data is None:
+        raise ctx.error((), "config is empty; expected a mapping of keys")
+    data = _mapping(ctx, (), data)
+    _check_keys(ctx, (), data, TOP_KEYS, "key")
+    base = _base_dir(source)
+
+    # name
+    if "name" in data:
+        name = data["name"]
+        if not isinstance(name, str) or not _NAME_RE.match(name) or name in (".", ".."):
+            raise ctx.error(("name",), f"must be a directory name of letters, digits, '.', '_', '-'; got {name!r}")
+    elif source is not None:
+        name = Path(source).stem
+    else:
+        raise ctx.error(("name",), "missing (required without a source file)")
+
+    # logs
+    if "logs" not in data:
+        raise ctx.error((), "logs: missing (give at least logs.a)")
+    logs_raw = _mapping(ctx, ("logs",), data["logs"])
+    _check_keys(ctx, ("logs",), logs_raw, LOG_KEYS, "log")
+    if "a" not in logs_raw:
+        raise ctx.error(("logs",), "a: missing (the log to map)")
+    log_a = _path(ctx, ("logs", "a"), logs_raw["a"], base)
+    log_b = None
+    if logs_raw.get("b") is not None:
+        log_b = _path(ctx, ("logs", "b"), logs_raw["b"], base)
+        if log_b == log_a:
+            raise ctx.error(("logs", "b"), f"is the same file as logs.a ({log_a}); two-run agreement needs two runs")
+    if check_files:
+        _must_exist(ctx, ("logs", "a"), log_a)
+        if log_b is not None:
+            _must_exist(ctx, ("logs", "b"), log_b)
+
+    # sonars
+    sonars = None
+    if data.get("sonars") is not None:
+        raw = data["sonars"]
+        if not isinstance(raw, list):
+            raise ctx.error(("sonars",), f"must be a list of sonar numbers, got {_type_name(raw)} {raw!r}")
+        if not raw:
+            raise ctx.error(("sonars",), "empty list (leave it out to use every sonar)")
+        got: list[int] = []
+        for i, s in enumerate(raw):
+            s = _integer(ctx, ("sonars", i), s)
+            if s < 0:
+                raise ctx.error(("sonars", i), f"must be >= 0, got {s}")
+            if s in got:
+                raise ctx.error(("sonars", i), f"duplicate sonar {s}")
+            got.append(s)
+        sonars = tuple(got)
+
+    # grid
+    grid_raw = _mapping(ctx, ("grid",), data["grid"]) if data.get("grid") is not None else {}
+    _check_keys(ctx, ("grid",), grid_raw, GRID_KEYS, "grid key")
+    resolution = 0.1
+    if grid_raw.get("resolution") is not None:
+        resolution = _number(ctx, ("grid", "resolution"), grid_raw["resolution"])
+        if resolution <= 0:
+            raise ctx.error(("grid", "resolution"), f"must be > 0 (got {grid_raw['resolution']!r})")
+    size = None
+    if grid_raw.get("size") is not None:
+        size = _pair(ctx, ("grid", "size"), grid_raw["size"], _integer)
+        for i, s in enumerate(size):
+            if s < 1:
+                raise ctx.error(("grid", "size", i), f"must be >= 1 (got {s})")
+    origin = None
+    if grid_raw.get("origin") is not None:
+        origin = _pair(ctx, ("grid", "origin"), grid_raw["origin"], _number)
+    grid = GridSpec(resolution=resolution, size=size, origin=origin)
+
+    # model and policy
+    model = _choice(ctx, ("model",), data.get("model", "proposed"), tuple(MODELS))
+    mspec = MODELS[model]
+    policy = _choice(ctx, ("max_range_policy",), data.get("max_range_policy", "drop"), MAX_RANGE_POLICIES)
+
+    # parameters
+    praw = data.get("parameters")
+    praw = {} if praw is None else _mapping(ctx, ("parameters",), praw)
+    for k in praw:
+        if k not in mspec.parameters:
+            raise ctx.error(
+                ("parameters", k),
+                f"unknown parameter {k!r} for model {model!r}{_suggest(str(k), mspec.parameters)}; "
+                f"allowed: {', '.join(mspec.parameters)}",
+            )
+    specs: dict[str, ParameterSpec] = {}
+    for k, v in praw.items():
+        if v is None:
+            raise ctx.error(("parameters", k), "has no value (leave it out to use the default)")
+        specs[k] = _parse_parameter(ctx, ("parameters", k), k, v)
+    for k in mspec.parameters:
+        if k not in specs and mspec.defaults[k] is not None:
+            specs[k] = ParameterSpec(k, "default", values=(float(mspec.defaults[k]),))  # type: ignore[arg-type]
+    points = _expand(ctx, specs, mspec)
+
+    # metrics
+    mraw = _mapping(ctx, ("metrics",), data["metrics"]) if data.get("metrics") is not None else {}
+    _check_keys(ctx, ("metrics",), mraw, METRIC_KEYS, "metrics key")
+    threshold = 0.5
+    if mraw.get("threshold") is not None:
+        threshold = _number(ctx, ("metrics", "threshold"), mraw["threshold"])
+        if not 0 < threshold < 1:
+            raise ctx.error(("metrics", "threshold"), f"must be in (0, 1) (got {mraw['threshold']!r})")
+    window = (3, 3)
+    if mraw.get("window") is not None:
+        window = _pair(ctx, ("metrics", "window"), mraw["window"], _integer)
+        for i, w in enumerate(window):
+            if w < 1 or w % 2 == 0:
+                raise ctx.error(("metrics", "window", i), f"must be an odd integer >= 1 (got {w})")
+        if window == (1, 1):
+            raise ctx.error(("metrics", "window"), "[1, 1] has no neighbours; use at least [3, 1]")
+    bins = 14
+    if mraw.get("bins") is not None:
+        bins = _integer(ctx, ("metrics", "bins"), mraw["bins"])
+        if bins < 1:
+            raise ctx.error(("metrics", "bins"), f"must be >= 1 (got {bins})")
+    metrics = MetricsSpec(threshold=threshold, window=window, bins=bins)
+
+    # truth
+    truth = None
+    if data.get("truth") is not None:
+        truth = _path(ctx, ("truth",), data["truth"], base)
+        suffix = truth.suffix.lower()
+        if suffix not in (".yaml", ".yml", ".npy"):
+            raise ctx.error(("truth",), f"must be a world .yaml or a truth raster .npy, got {truth.name!r}")
+        if check_files:
+            _must_exist(ctx, ("truth",), truth)
+            if suffix == ".npy":
+                _must_exist(ctx, ("truth",), truth.with_suffix(".yaml"))
+
+    # running
+    jobs = None
+    if data.get("jobs") is not None:
+        jobs = _integer(ctx, ("jobs",), data["jobs"])
+        if jobs < 1:
+            raise ctx.error(("jobs",), f"must be >= 1, or null for all cores (got {jobs})")
+    backend = _choice(ctx, ("backend",), data.get("backend", "loky"), BACKENDS)
+    scheduler = data.get("scheduler")
+    if scheduler is not None:
+        if backend != "dask":
+            raise ctx.error(("scheduler",), f"only applies to backend dask (backend is {backend!r})")
+        m = _SCHEDULER_RE.match(scheduler) if isinstance(scheduler, str) else None
+        if m is None or not 1 <= int(m.group("port")) <= 65535:
+            raise ctx.error(("scheduler",), f"must be tcp://HOST:PORT, got {scheduler!r}")
+
+    return SweepConfig(
+        name=name,
+        logs=LogPaths(a=log_a, b=log_b),
+        sonars=sonars,
+        grid=grid,
+        model=model,
+        max_range_policy=policy,
+        parameters=tuple(specs.values()),
+        metrics=metrics,
+        truth=truth,
+        jobs=jobs,
+        backend=backend,
+        scheduler=scheduler,
+        source=None if source is None else Path(source),
+        _points=points,
+    )
+
+
+def _node_lines(node: yaml.Node, key: Key, lines: dict[Key, int], ctx: _Ctx) -> None:
+    """Record the 1-based line of every key and list item; reject duplicate keys."""
+    if isinstance(node, yaml.MappingNode):
+        seen: set = set()
+        for knode, vnode in node.value:
+            k = knode.value if isinstance(knode, yaml.ScalarNode) else None
+            if k is not None:
+                if k in seen:
+                    lines[key + (k,)] = knode.start_mark.line + 1
+                    raise ctx.error(key + (k,), "duplicate key")
+                seen.add(k)
+                lines[key + (k,)] = knode.start_mark.line + 1
+                _node_lines(vnode, key + (k,), lines, ctx)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            lines[key + (i,)] = item.start_mark.line + 1
+            _node_lines(item, key + (i,), lines, ctx)
+
+
+def load_config(path: Path | str, *, check_files: bool = True) -> SweepConfig:
+    """Read and check a sweep config YAML file.
+
+    Parameters
+    ----------
+    path : path
+        The config file. Error messages name it as given.
+    check_files : bool, optional
+        Check that the logs (and truth) exist; see :func:`parse_config`.
+
+    Returns
+    -------
+    SweepConfig
+
+    Raises
+    ------
+    InputError
+        Unreadable file, invalid YAML, or any invalid field (with its line).
+    """
+    ctx = _Ctx(path, None)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(path, f"cannot read config: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise InputError(path, "config is not UTF-8 text") from None
+    try:
+        root = yaml.compose(text, Loader=yaml.SafeLoader)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise InputError(path, f"invalid YAML: {problem}",
+                         None if mark is None else mark.line + 1) from None
+    lines: dict[Key, int] = {}
+    if root is not None:
+        _node_lines(root, (), lines, ctx)
+    return parse_config(data, source=path, check_files=check_files, lines=lines)

@@ -81,14 +81,14 @@ def build_cone_table(cx, cy, heading, reach, cone_deg, nx, ny):
 
 @njit(cache=True)
 def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free,
-                   logodds, count, total, total_sq):
-    """Add every reading's evidence to the per-cell sums, for one parameter set.
+                   first, step, logodds, count, total, total_sq):
+    """Add the evidence of readings first, first + step, ... to the per-cell sums, for one parameter set.
 
     ``logodds`` gets the sum of logit(P(s|O)) (Bayesian fusion as summed log-odds;
     P = 0 adds -inf). ``count``, ``total`` and ``total_sq`` get the number, sum and sum
     of squares of (P(s|O) - 0.5) of the values other than 0.5, for VSDNS.
     """
-    for k in range(offsets.size - 1):
+    for k in range(first, offsets.size - 1, step):
         s_k = s[k]
         free_k = free[k]
         reach = s_k if free_k else s_k + region1_halfwidth

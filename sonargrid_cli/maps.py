@@ -30,8 +30,13 @@ class EvidenceMap:
         return posterior(self.logodds, prior, clamp).reshape(self.grid.shape)
 
 
-def build_map(table: GeometryTable, model) -> EvidenceMap:
-    """Fuse every reading of the table under ``model`` (a ``models`` instance)."""
+def build_map(table: GeometryTable, model, first: int = 0, step: int = 1) -> EvidenceMap:
+    """Fuse the table's readings ``first, first + step, ...`` under ``model`` (a ``models`` instance).
+
+    The defaults take every reading; ``(0, 2)`` and ``(1, 2)`` give the even and odd halves.
+    """
+    if first < 0 or step < 1:
+        raise ValueError(f"need first >= 0 and step >= 1 (got {first}, {step})")
     table.check_serves(model.cone_deg, model.region1_halfwidth)
     n = table.grid.n_cells
     logodds = np.zeros(n)
@@ -40,5 +45,5 @@ def build_map(table: GeometryTable, model) -> EvidenceMap:
     total_sq = np.zeros(n)
     accumulate_map(model.code, model.params(), float(model.cone_deg), float(model.region1_halfwidth),
                    table.offsets, table.cell, table.r, table.alpha, table.s, table.free,
-                   logodds, count, total, total_sq)
+                   first, step, logodds, count, total, total_sq)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)

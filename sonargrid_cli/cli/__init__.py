@@ -2,12 +2,30 @@
 
 from __future__ import annotations
 
+import os
+
 import click
 
 from .. import __version__
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Group(click.Group):
+    """Turns an unexpected error (a bug) into one line; SONARGRID_DEBUG=1 shows the traceback."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except (click.ClickException, click.exceptions.Exit, click.Abort, SystemExit, KeyboardInterrupt):
+            raise
+        except Exception as exc:
+            if os.environ.get("SONARGRID_DEBUG"):
+                raise
+            raise click.ClickException(
+                f"internal error: {type(exc).__name__}: {exc} (set SONARGRID_DEBUG=1 for the traceback)"
+            ) from None
+
+
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="sonargrid")
 def main() -> None:
     """Sonar occupancy-grid experiments: simulate or record sonar logs, build
@@ -30,6 +48,7 @@ def _register() -> None:
 COMMANDS = [
     ("simulate_cmd", "simulate"),
     ("map_cmd", "map_command"),
+    ("sweep_cmd", "sweep"),
 ]
 
 _register()

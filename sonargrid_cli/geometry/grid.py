@@ -51,7 +51,8 @@ class Grid:
         return np.meshgrid(xs, ys)
 
     def to_dict(self) -> dict:
-        return {"resolution": self.resolution, "size": [self.nx, self.ny], "origin": [self.x0, self.y0]}
+        return {"resolution": float(self.resolution), "size": [int(self.nx), int(self.ny)],
+                "origin": [float(self.x0), float(self.y0)]}
 
 
 def fit_grid(points_x_m: np.ndarray, points_y_m: np.ndarray, resolution: float,

@@ -1,0 +1,64 @@
+"""``sonargrid sweep``: one map per parameter set, every measure, to Parquet."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..resources import CONFIGS_DIR
+from .common import one_line_errors
+
+DEFAULT_CONFIG = CONFIGS_DIR / "paper.yaml"
+EXIT_SOME_FAILED = 3
+EXIT_INTERRUPTED = 130
+
+
+@click.command("sweep")
+@click.argument("config", required=False, type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(path_type=Path), help="Run directory (default: runs/<name>).")
+@click.option("--jobs", "-j", type=click.IntRange(min=1), help="Worker processes (default: the config's, else all cores).")
+@click.option("--backend", type=click.Choice(["loky", "dask"]), help="joblib backend (default: the config's, else loky).")
+@click.option("--scheduler", metavar="tcp://HOST:PORT",
+              help="dask.distributed scheduler to run on (with --backend dask; default: a local cluster).")
+@click.option("--save-maps", is_flag=True, help="Keep every posterior map in maps.npy (float32, points x ny x nx).")
+@click.option("--new", is_flag=True, help="Start the run over, deleting its earlier results.")
+@click.option("--dry-run", is_flag=True, help="Validate the config, print the number of points and the first few.")
+@click.option("--task-size", type=click.IntRange(min=1),
+              help="Points per worker task (default: about four tasks per worker, at most 32 points each).")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+@one_line_errors
+def sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_size, quiet):
+    """Sweep a sensor model's parameters over a log (CONFIG, default configs/paper.yaml).
+
+    Builds one map per parameter set on joblib workers and writes every goodness
+    measure to RUN_DIR/results.parquet. Killed or interrupted, the same command
+    resumes where it stopped.
+
+    \b
+    Examples:
+      sonargrid sweep                          # the paper's 1440-point sweep
+      sonargrid sweep configs/smoke.yaml --dry-run
+      sonargrid sweep configs/paper.yaml --jobs 2 --save-maps
+      sonargrid sweep configs/paper.yaml --backend dask --scheduler tcp://10.0.0.5:8786
+    """
+    from ..sweep import load_config, run_sweep
+
+    cfg = load_config(config or DEFAULT_CONFIG)
+    if dry_run:
+        points = cfg.points()
+        click.echo(f"{cfg.source}: {cfg.model} model, parameters {', '.join(points.columns)}")
+        click.echo(points.head(5).to_string())
+        click.echo(f"points: {len(points)}")
+        return
+    outcome = run_sweep(cfg, out, jobs, backend, scheduler, save_maps, new, progress=not quiet,
+                        task_size=task_size)
+    click.echo(f"{outcome.run_dir}: {outcome.n_done} of {outcome.n_points} points done "
+               f"({outcome.n_computed} now, {outcome.wall_s:.1f} s), {outcome.n_failed} failed; "
+               f"results in {outcome.run_dir / 'results.parquet'}")
+    if outcome.interrupted:
+        click.echo("interrupted: run the same command again to finish the remaining points", err=True)
+        raise SystemExit(EXIT_INTERRUPTED)
+    if outcome.n_failed:
+        click.echo(f"{outcome.n_failed} points failed: see the 'error' column", err=True)
+        raise SystemExit(EXIT_SOME_FAILED)

@@ -1,0 +1,83 @@
+"""Everything a sweep computes once before its points: logs, grid, geometry tables, truth."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..geometry import GeometryTable, Grid, build_table, fit_grid, sensor_readings
+from ..logs import SonarLog, read_log
+from .config import SweepConfig
+from .truth import truth_on_grid
+
+CONE_COLUMN = {"proposed": "p5", "standard": "beta"}
+REGION1_COLUMN = {"proposed": "p3", "standard": "tolerance"}
+
+
+@dataclass(frozen=True)
+class SweepInputs:
+    """The prepared inputs: logs, the shared grid, one table per log, the truth (or None)."""
+
+    logs: dict[str, SonarLog]
+    grid: Grid
+    tables: dict[str, GeometryTable]
+    truth: np.ndarray | None
+    points: pd.DataFrame
+    max_range_cells: float
+
+
+def load_logs(config: SweepConfig) -> dict[str, SonarLog]:
+    paths = {"a": config.logs.a} if config.logs.b is None else {"a": config.logs.a, "b": config.logs.b}
+    logs = {}
+    for key, path in paths.items():
+        log = read_log(path)
+        if config.sonars is not None:
+            log = log.select_sonars(config.sonars)
+        logs[key] = log
+    return logs
+
+
+def sweep_grid(config: SweepConfig, logs: dict[str, SonarLog]) -> Grid:
+    """One grid for all the sweep's logs, so maps of two runs compare cell for cell."""
+    xs, ys = [], []
+    for log in logs.values():
+        readings = sensor_readings(log)
+        ex, ey = readings.end_points()
+        echo = ~readings.no_echo
+        xs += [readings.x, ex[echo]]
+        ys += [readings.y, ey[echo]]
+    spec = config.grid
+    return fit_grid(np.concatenate(xs), np.concatenate(ys), spec.resolution, spec.size, spec.origin)
+
+
+def table_extent(config: SweepConfig, points: pd.DataFrame) -> tuple[float, float]:
+    """The widest cone and Region 1 over the sweep's points: the table must serve them all."""
+    return float(points[CONE_COLUMN[config.model]].max()), float(points[REGION1_COLUMN[config.model]].max())
+
+
+def complete_points(config: SweepConfig, logs: dict[str, SonarLog], grid: Grid) -> tuple[pd.DataFrame, float]:
+    """The points with the standard model's max_range filled in (cells) where the config left it."""
+    points = config.points()
+    max_range_cells = logs["a"].max_range_mm / 1000.0 / grid.resolution
+    if config.model == "standard" and "max_range" not in points.columns:
+        points["max_range"] = max_range_cells
+    return points, max_range_cells
+
+
+def prepare(config: SweepConfig, table_dir: Path | None = None) -> SweepInputs:
+    """Load, fit and build; with ``table_dir`` the tables are saved there for workers to memory-map."""
+    logs = load_logs(config)
+    grid = sweep_grid(config, logs)
+    points, max_range_cells = complete_points(config, logs, grid)
+    cone, region1 = table_extent(config, points)
+    tables = {}
+    for key, log in logs.items():
+        table = build_table(sensor_readings(log), grid, cone, region1, config.max_range_policy)
+        if table_dir is not None:
+            table.save(Path(table_dir) / key)
+        tables[key] = table
+    truth = None if config.truth is None else truth_on_grid(config.truth, logs["a"].header, grid)
+    return SweepInputs(logs, grid, tables, truth, points, max_range_cells)

@@ -1,0 +1,234 @@
+"""Running sweeps: results, resume after a kill, refusals, failures, Dask equals loky."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from sonargrid_cli.cli import main
+from sonargrid_cli.geometry import sensor_readings
+from sonargrid_cli.logs import read_log
+from sonargrid_cli.metrics import derivative_noise, map_agreement, vsdns
+from sonargrid_cli.models import ParameterizedModel
+from sonargrid_cli.sweep import load_config, run_sweep
+
+from .reference import proposed_p, reference_map
+from .synthetic import ROOM_WORLD, room_log
+
+METRIC_COLUMNS = ["vsdns", "noise_total", "noise_mean", "agree_positive", "agree_negative", "agreement",
+                  "entropy", "half_agreement", "known_cells", "map_score", "baron", "occupied_f1"]
+
+
+def make_config(directory: Path, p5="[6, 15, 40]", p2="[0.05, 0.2]", extra="", steps=80) -> Path:
+    room_log(directory / "a.sonarlog", steps, seed=1)
+    room_log(directory / "b.sonarlog", steps, seed=2)
+    (directory / "room.yaml").write_text(ROOM_WORLD)
+    path = directory / "sweep.yaml"
+    path.write_text(f"""name: t
+logs: {{a: a.sonarlog, b: b.sonarlog}}
+grid: {{resolution: 0.1}}
+model: proposed
+parameters:
+  p4: [0.95, 0.98]
+  p1: "1 - p4"
+  p2: {p2}
+  p3: [0.25, 1.5]
+  p5: {p5}
+truth: room.yaml
+jobs: 2
+{extra}""")
+    return path
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep")
+    cfg = load_config(make_config(d))
+    outcome = run_sweep(cfg, d / "run", save_maps=True, progress=False)
+    return d, cfg, outcome, pd.read_parquet(d / "run" / "results.parquet")
+
+
+def test_every_point_once_with_every_column(finished):
+    _, cfg, outcome, frame = finished
+    assert outcome.n_points == 24 and outcome.n_done == 24 and outcome.n_failed == 0
+    assert frame["point"].tolist() == list(range(24))
+    for column in ["point", "p1", "p2", "p3", "p4", "p5", *METRIC_COLUMNS, "build_ms", "error"]:
+        assert column in frame.columns
+    assert frame["error"].isna().all()
+    points = cfg.points()
+    np.testing.assert_allclose(frame[list(points.columns)].to_numpy(), points.to_numpy())
+
+
+def test_results_equal_the_slow_reference(finished):
+    """Point by point, the stored measures equal those of maps built by eq. 6 per reading."""
+    d, cfg, _, frame = finished
+    maps = np.load(d / "run" / "maps.npy")
+    from sonargrid_cli.sweep.prepare import load_logs, sweep_grid
+
+    logs = load_logs(cfg)
+    grid = sweep_grid(cfg, logs)
+    for point in (0, 7, 23):
+        row = frame.iloc[point]
+        kw = {k: row[k] for k in ("p1", "p2", "p3", "p4", "p5")}
+        posts, samples_a = {}, None
+        for key in ("a", "b"):
+            rd = sensor_readings(logs[key])
+            posts[key], samples = reference_map(rd.x, rd.y, rd.heading, rd.range_m, rd.no_echo, grid,
+                                                lambda r, a, s, free: proposed_p(r, a, s, free=free, **kw))
+            samples_a = samples if key == "a" else samples_a
+        np.testing.assert_allclose(maps[point], posts["a"], atol=1e-6)  # float32 storage
+        cells = np.concatenate([[c] * len(v) for c, v in samples_a.items()])
+        values = np.concatenate(list(samples_a.values()))
+        assert row["vsdns"] == pytest.approx(vsdns(values, cells), rel=1e-9)
+        total, mean = derivative_noise(posts["a"])
+        assert row["noise_total"] == pytest.approx(total, rel=1e-9)
+        agree = map_agreement(posts["a"], posts["b"])
+        assert (row["agree_positive"], row["agree_negative"]) == (agree.positive, agree.negative)
+        assert row["known_cells"] == int(np.sum(posts["a"] != 0.5))
+
+
+def test_run_directory_holds_config_and_manifest(finished):
+    d, _, _, _ = finished
+    import json
+
+    import yaml
+
+    manifest = json.loads((d / "run" / "manifest.json").read_text())
+    assert manifest["status"] == "complete" and manifest["done"] == 24
+    assert set(manifest["fingerprint"]["logs"]) == {"a", "b", "truth"}
+    assert "numpy" in manifest["versions"] and manifest["machine"]["cpus"] >= 1
+    resolved = yaml.safe_load((d / "run" / "config.yaml").read_text())
+    assert resolved["grid"]["resolution"] == 0.1 and len(resolved["grid"]["size"]) == 2
+
+
+def test_rerun_of_a_complete_run_computes_nothing(finished):
+    d, cfg, _, frame = finished
+    again = run_sweep(cfg, d / "run", progress=False)
+    assert again.n_computed == 0 and again.n_done == 24
+    pd.testing.assert_frame_equal(pd.read_parquet(d / "run" / "results.parquet"), frame)
+
+
+def test_changed_config_is_refused_and_new_starts_over(tmp_path):
+    cfg_path = make_config(tmp_path)
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "run"), "-q"])
+    assert result.exit_code == 0, result.output
+    cfg_path.write_text(cfg_path.read_text().replace("p5: [6, 15, 40]", "p5: [6, 15]"))
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "run"), "-q"])
+    assert result.exit_code == 1
+    assert "different config" in result.output and "--new" in result.output
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "run"), "-q", "--new"])
+    assert result.exit_code == 0, result.output
+    assert len(pd.read_parquet(tmp_path / "run" / "results.parquet")) == 16
+
+
+def test_changed_log_is_refused(tmp_path):
+    cfg_path = make_config(tmp_path)
+    assert CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "run"), "-q"]).exit_code == 0
+    room_log(tmp_path / "b.sonarlog", 80, seed=99)
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "run"), "-q"])
+    assert result.exit_code == 1 and "different logs" in result.output
+
+
+def test_not_a_run_directory_is_refused(tmp_path):
+    cfg_path = make_config(tmp_path)
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "thesis.tex").write_text("precious")
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "other"), "-q", "--new"])
+    assert result.exit_code == 1 and "not a sonargrid run" in result.output
+    assert (tmp_path / "other" / "thesis.tex").exists()
+
+
+def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    cfg = load_config(make_config(tmp_path))
+    from sonargrid_cli.sweep import evaluate
+
+    real = evaluate.evaluate_point
+
+    def flaky(tables, model, params, *args):
+        if params["p5"] == 15.0 and params["p2"] == 0.2:
+            raise RuntimeError("boom")
+        return real(tables, model, params, *args)
+
+    monkeypatch.setattr(evaluate, "evaluate_point", flaky)
+    from joblib import parallel_config
+
+    with parallel_config(backend="sequential"):
+        outcome = run_sweep(cfg, tmp_path / "run", jobs=1, backend="loky", progress=False)
+    frame = pd.read_parquet(tmp_path / "run" / "results.parquet")
+    failed = frame[frame["error"].notna()]
+    assert outcome.n_failed == 4 == len(failed)
+    assert set(failed["p5"]) == {15.0} and failed["error"].str.contains("boom").all()
+    assert frame["vsdns"].notna().sum() == 20
+
+
+def test_dry_run_prints_the_count_last(tmp_path):
+    cfg_path = make_config(tmp_path)
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--dry-run"])
+    assert result.exit_code == 0, result.output
+    assert result.output.strip().splitlines()[-1].endswith("24")
+    assert not (tmp_path / "runs").exists()
+
+
+def test_bad_config_is_one_line(tmp_path):
+    cfg_path = make_config(tmp_path, p5="{min: 6, max: 10, step: 0}")
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--dry-run"])
+    assert result.exit_code == 1
+    assert "parameters.p5" in result.output and "step" in result.output and "Traceback" not in result.output
+
+
+def _sweep_process(cfg_path, out, *extra):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    return subprocess.Popen([sys.executable, "-m", "sonargrid_cli", "sweep", str(cfg_path), "--out", str(out),
+                             "-q", "--jobs", "1", "--task-size", "2", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
+
+
+def _wait_for_chunks(out: Path, n: int, proc, timeout=120):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if len(list((out / "chunks").glob("chunk-*.parquet"))) >= n:
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"sweep ended early: {proc.stderr.read().decode()}")
+        time.sleep(0.05)
+    pytest.fail("no chunks appeared")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, finished, sig):
+    # a bigger sweep (96 points) on the same logs as the module's finished run
+    cfg_path = make_config(tmp_path, p5="[6, 8, 10, 15, 20, 25, 30, 40]", p2="[0.05, 0.1, 0.15]", steps=400)
+    out = tmp_path / "run"
+    proc = _sweep_process(cfg_path, out)
+    _wait_for_chunks(out, 3, proc)
+    os.killpg(proc.pid, sig)
+    proc.wait(timeout=60)
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130, proc.stderr.read().decode()
+    partial = {int(p) for c in (out / "chunks").glob("chunk-*.parquet")
+               for p in pd.read_parquet(c)["point"]}
+    assert 0 < len(partial) < 96, "the kill came too late to test a resume"
+    proc = _sweep_process(cfg_path, out)
+    assert proc.wait(timeout=300) == 0, proc.stderr.read().decode()
+    frame = pd.read_parquet(out / "results.parquet")
+    assert frame["point"].tolist() == list(range(96))
+    fresh = run_sweep(load_config(cfg_path), tmp_path / "fresh", progress=False)
+    assert fresh.n_done == 96
+    expected = pd.read_parquet(tmp_path / "fresh" / "results.parquet")
+    pd.testing.assert_frame_equal(frame[METRIC_COLUMNS], expected[METRIC_COLUMNS])
+
+
+def test_dask_backend_equals_loky(finished, tmp_path):
+    pytest.importorskip("distributed")
+    _, cfg, _, loky_frame = finished
+    outcome = run_sweep(cfg, tmp_path / "dask", jobs=2, backend="dask", progress=False)
+    assert outcome.n_done == 24
+    dask_frame = pd.read_parquet(tmp_path / "dask" / "results.parquet")
+    pd.testing.assert_frame_equal(dask_frame[["point", *METRIC_COLUMNS]], loky_frame[["point", *METRIC_COLUMNS]])

@@ -49,6 +49,10 @@ COMMANDS = [
     ("simulate_cmd", "simulate"),
     ("map_cmd", "map_command"),
     ("sweep_cmd", "sweep"),
+    ("report_cmd", "report"),
+    ("record_cmd", "record"),
+    ("sim_robot_cmd", "sim_robot"),
+    ("import_cmd", "import_group"),
 ]
 
 _register()

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .models.evaluate import model_value
+from .models.evaluate import N_COEFFICIENTS, cell_value, reading_coefficients
 
 
 @njit(cache=True)
@@ -79,33 +79,54 @@ def build_cone_table(cx, cy, heading, reach, cone_deg, nx, ny):
     return offsets, cell, r, alpha
 
 
+# The odds of a cell are multiplied up and folded into its log-odds only when they
+# leave [ODDS_FOLD_LOW, ODDS_FOLD_HIGH]: one log per ~100 updates instead of one per
+# update, with the same rounding as summing logs. A factor of 0 (P = 0) folds to -inf.
+ODDS_FOLD_HIGH = 1e150
+ODDS_FOLD_LOW = 1e-150
+
+
 @njit(cache=True)
 def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free,
-                   first, step, logodds, count, total, total_sq):
-    """Add the evidence of readings first, first + step, ... to the per-cell sums, for one parameter set.
+                   logodds, count, total, total_sq):
+    """Add every reading's evidence to the per-cell sums, for one parameter set.
 
-    ``logodds`` gets the sum of logit(P(s|O)) (Bayesian fusion as summed log-odds;
-    P = 0 adds -inf). ``count``, ``total`` and ``total_sq`` get the number, sum and sum
-    of squares of (P(s|O) - 0.5) of the values other than 0.5, for VSDNS.
+    ``logodds`` has one row per part: reading k adds to row ``k % parts`` the
+    logit(P(s|O)) of each cell it covers (Bayesian fusion as summed log-odds; P = 0
+    gives -inf), so one pass gives the whole log's map (the rows' sum) and the maps
+    of its interleaved parts (even and odd readings for two). ``count``, ``total``
+    and ``total_sq`` get the number, sum and sum of squares of (P(s|O) - 0.5) of the
+    values other than 0.5, for VSDNS.
     """
-    for k in range(first, offsets.size - 1, step):
+    parts = logodds.shape[0]
+    odds = np.ones(logodds.shape)
+    coefficients = np.empty(N_COEFFICIENTS)
+    for k in range(offsets.size - 1):
         s_k = s[k]
-        free_k = free[k]
-        reach = s_k if free_k else s_k + region1_halfwidth
+        part = k % parts
+        reach = s_k if free[k] else s_k + region1_halfwidth
+        reading_coefficients(code, params, s_k, free[k], coefficients)
         for j in range(offsets[k], offsets[k + 1]):
-            if alpha[j] > cone_deg:
+            a = alpha[j]
+            if a > cone_deg:
                 break
-            if r[j] > reach:
+            r_j = r[j]
+            if r_j > reach:
                 continue
-            p = model_value(code, params, r[j], alpha[j], s_k, free_k)
+            p = cell_value(code, coefficients, r_j, a)
             if p == 0.5:
                 continue
             c = cell[j]
-            if p <= 0.0:
-                logodds[c] = -np.inf
-            else:
-                logodds[c] += math.log(p) - math.log1p(-p)
+            o = odds[part, c] * (p / (1.0 - p))
+            if o > ODDS_FOLD_HIGH or o < ODDS_FOLD_LOW:
+                logodds[part, c] += math.log(o)
+                o = 1.0
+            odds[part, c] = o
             d = p - 0.5
             count[c] += 1
             total[c] += d
             total_sq[c] += d * d
+    for part in range(parts):
+        for c in range(logodds.shape[1]):
+            if odds[part, c] != 1.0:
+                logodds[part, c] += math.log(odds[part, c])

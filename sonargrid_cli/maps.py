@@ -20,30 +20,39 @@ class EvidenceMap:
     """
 
     grid: Grid
-    logodds: np.ndarray
+    part_logodds: np.ndarray  # (parts, n_cells): the summed log-odds of each interleaved part
     count: np.ndarray
     total: np.ndarray
     total_sq: np.ndarray
+
+    @property
+    def logodds(self) -> np.ndarray:
+        """Summed log-odds of all readings, flat."""
+        return self.part_logodds.sum(axis=0)
 
     def posterior(self, prior: float = 0.5, clamp=None) -> np.ndarray:
         """The map, shape (ny, nx), ``map[iy, ix]``."""
         return posterior(self.logodds, prior, clamp).reshape(self.grid.shape)
 
+    def part_posterior(self, part: int, prior: float = 0.5, clamp=None) -> np.ndarray:
+        """The map of readings ``part, part + parts, ...`` alone."""
+        return posterior(self.part_logodds[part], prior, clamp).reshape(self.grid.shape)
 
-def build_map(table: GeometryTable, model, first: int = 0, step: int = 1) -> EvidenceMap:
-    """Fuse the table's readings ``first, first + step, ...`` under ``model`` (a ``models`` instance).
 
-    The defaults take every reading; ``(0, 2)`` and ``(1, 2)`` give the even and odd halves.
+def build_map(table: GeometryTable, model, parts: int = 1) -> EvidenceMap:
+    """Fuse every reading of the table under ``model`` (a ``models`` instance).
+
+    With ``parts = 2`` the same pass also keeps the even and the odd readings' maps apart.
     """
-    if first < 0 or step < 1:
-        raise ValueError(f"need first >= 0 and step >= 1 (got {first}, {step})")
+    if parts < 1:
+        raise ValueError(f"parts must be >= 1 (got {parts})")
     table.check_serves(model.cone_deg, model.region1_halfwidth)
     n = table.grid.n_cells
-    logodds = np.zeros(n)
+    logodds = np.zeros((parts, n))
     count = np.zeros(n, dtype=np.int64)
     total = np.zeros(n)
     total_sq = np.zeros(n)
     accumulate_map(model.code, model.params(), float(model.cone_deg), float(model.region1_halfwidth),
                    table.offsets, table.cell, table.r, table.alpha, table.s, table.free,
-                   first, step, logodds, count, total, total_sq)
+                   logodds, count, total, total_sq)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)

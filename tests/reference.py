@@ -68,3 +68,35 @@ def reference_map(sensor_x, sensor_y, heading, range_m, no_echo, grid, model_p, 
                 prob[iy, ix] = p * prior / den if den > 0 else prior
                 samples.setdefault(iy * grid.nx + ix, []).append(p)
     return prob, samples
+
+
+def reference_map_vectorised_cone(sensor_x, sensor_y, heading, range_m, no_echo, grid, model_p, cone_deg,
+                                  region1, policy="drop"):
+    """Posterior map, the way a MATLAB-era implementation would do it.
+
+    Per reading: r and alpha of every cell with numpy, the cone's cells selected with
+    a mask, then each of those cells evaluated and updated by eq. 6 in a loop.
+    """
+    prob = np.full(grid.n_cells, 0.5)
+    xs, ys = grid.cell_centres()
+    xs, ys = xs.ravel(), ys.ravel()
+    res = grid.resolution
+    for k in range(len(sensor_x)):
+        free = bool(no_echo[k])
+        if free and policy == "drop":
+            continue
+        s = range_m[k] / res
+        dx = (xs - sensor_x[k]) / res
+        dy = (ys - sensor_y[k]) / res
+        r = np.hypot(dx, dy)
+        ux, uy = math.cos(heading[k]), math.sin(heading[k])
+        alpha = np.abs(np.degrees(np.arctan2(ux * dy - uy * dx, ux * dx + uy * dy)))
+        reach = s if free else s + region1
+        for c in np.flatnonzero((alpha <= cone_deg) & (r <= reach)):
+            p = model_p(r[c], alpha[c], s, free)
+            if p == 0.5:
+                continue
+            prior = prob[c]
+            den = p * prior + (1 - p) * (1 - prior)
+            prob[c] = p * prior / den if den > 0 else prior
+    return prob.reshape(grid.shape)

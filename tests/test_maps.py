@@ -206,3 +206,18 @@ def test_map_missing_and_malformed_log(tmp_path):
     result = CliRunner().invoke(main, ["map", str(tmp_path / "bad.sonarlog")])
     assert result.exit_code == 1 and "missing the required key 'sonars'" in result.output
     assert isinstance(result.exception, SystemExit)
+
+
+def test_interleaved_parts_are_the_maps_of_even_and_odd_readings():
+    rng = np.random.default_rng(11)
+    readings = random_readings(rng, 9)
+    model = ParameterizedModel(p5=25)
+    em = build_map(build_table(readings, GRID, 25.0, 1.0), model, parts=2)
+    for part in (0, 1):
+        pick = np.arange(part, 9, 2)
+        expected, _ = reference_map(readings.x[pick], readings.y[pick], readings.heading[pick],
+                                    readings.range_m[pick], readings.no_echo[pick], GRID,
+                                    lambda r, a, s, free: proposed_p(r, a, s, 0.02, 0.15, 1.0, 0.98, 25, free))
+        np.testing.assert_allclose(em.part_posterior(part), expected, atol=1e-9)
+    whole = build_map(build_table(readings, GRID, 25.0, 1.0), model)
+    np.testing.assert_allclose(em.posterior(), whole.posterior(), atol=1e-12)

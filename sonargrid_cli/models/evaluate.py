@@ -1,7 +1,9 @@
-"""One compiled entry point that evaluates any sensor model by its code.
+"""The compiled entry points that evaluate any sensor model by its code.
 
-The map kernels and the public ``p_occupied`` both go through :func:`model_value`, so
-each model's formula is written once (in its own module).
+Each model splits its formula in two (its own module): what a reading's cells share
+(``*_reading``, once per reading) and the value of one cell (``*_cell``). The map
+kernel and the public ``p_occupied`` both go through :func:`reading_coefficients`
+and :func:`cell_value`, so each formula is written once.
 """
 
 from __future__ import annotations
@@ -9,22 +11,35 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .proposed import PROPOSED, proposed_value
-from .standard import standard_value
+from .proposed import PROPOSED, proposed_cell, proposed_reading
+from .standard import standard_cell, standard_reading
+
+N_COEFFICIENTS = 9
 
 
 @njit(cache=True)
-def model_value(code, params, r, alpha, s, free):
-    """P(s|O) of one cell for the model with the given code and parameter vector."""
+def reading_coefficients(code, params, s, free, out):
+    """Fill ``out`` (length N_COEFFICIENTS) for one reading of range ``s`` cells."""
     if code == PROPOSED:
-        return proposed_value(r, alpha, s, free, params[0], params[1], params[2], params[3], params[4])
-    return standard_value(r, alpha, s, free, params[0], params[1], params[2], params[3])
+        proposed_reading(s, free, params[0], params[1], params[2], params[3], params[4], out)
+    else:
+        standard_reading(s, free, params[0], params[1], params[2], params[3], out)
+
+
+@njit(cache=True)
+def cell_value(code, coefficients, r, alpha):
+    """P(s|O) of one cell, from its reading's coefficients."""
+    if code == PROPOSED:
+        return proposed_cell(r, alpha, coefficients)
+    return standard_cell(r, alpha, coefficients)
 
 
 @njit(cache=True)
 def _evaluate_flat(code, params, r, alpha, s, free, out):
+    coefficients = np.empty(N_COEFFICIENTS)
     for i in range(out.size):
-        out[i] = model_value(code, params, r[i], alpha[i], s[i], free[i])
+        reading_coefficients(code, params, s[i], free[i], coefficients)
+        out[i] = cell_value(code, coefficients, r[i], alpha[i])
 
 
 def evaluate(code: int, params: np.ndarray, r, alpha, s, free=False) -> np.ndarray:

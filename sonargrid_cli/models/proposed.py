@@ -13,25 +13,39 @@ PROPOSED = 1  # model code understood by the compiled kernels
 
 
 @njit(cache=True)
-def proposed_value(r, alpha, s, free, p1, p2, p3, p4, p5):
-    """P(s|O) of one cell: r and s in cells, alpha in degrees; 0.5 where it says nothing.
+def proposed_reading(s, free, p1, p2, p3, p4, p5, out):
+    """Write into ``out`` what every cell of one reading (range ``s`` cells) shares.
 
-    ``free`` marks a max-range reading kept as empty-space evidence: Region 2 runs
-    up to s and there is no Region 1.
+    ``free`` marks a max-range reading kept as empty-space evidence: Region 2 runs up
+    to s and there is no Region 1. Precomputing per reading keeps divisions out of the
+    per-cell loop of the map kernel.
     """
-    if alpha > p5:
+    region1 = -1.0 if free else p3
+    edge = s if free else s - p3  # Region 2 is 0 <= r < edge (none if edge <= 0)
+    out[0] = s
+    out[1] = region1
+    out[2] = (p4 - (0.5 + p2)) / p3  # Region 1 slope away from the echo
+    out[3] = p4
+    out[4] = p1
+    out[5] = (0.5 - p2 - p1) / edge if edge > 0.0 else 0.0  # Region 2 slope
+    out[6] = edge
+    out[7] = p5
+    out[8] = 1.0 / p5
+
+
+@njit(cache=True)
+def proposed_cell(r, alpha, c):
+    """P(s|O) of a cell at distance r (cells) and angle alpha (degrees), from ``proposed_reading``'s ``c``."""
+    if alpha > c[7]:
         return 0.5
-    if free:
-        if r >= s:
-            return 0.5
-        on_axis = p1 + (0.5 - p2 - p1) * r / s
-    elif abs(r - s) <= p3:
-        on_axis = p4 - (p4 - (0.5 + p2)) * abs(r - s) / p3
-    elif r < s - p3:
-        on_axis = p1 + (0.5 - p2 - p1) * r / (s - p3)
+    d = abs(r - c[0])
+    if d <= c[1]:
+        on_axis = c[3] - c[2] * d
+    elif r < c[6]:
+        on_axis = c[4] + c[5] * r
     else:
         return 0.5
-    return (p5 - alpha) / p5 * (on_axis - 0.5) + 0.5
+    return (c[7] - alpha) * c[8] * (on_axis - 0.5) + 0.5
 
 
 @dataclass(frozen=True)

@@ -13,23 +13,35 @@ STANDARD = 2  # model code understood by the compiled kernels
 
 
 @njit(cache=True)
-def standard_value(r, alpha, s, free, beta, tolerance, max_occupied, max_range):
-    """P(s|O) of one cell: r, s and max_range in cells, alpha and beta in degrees.
+def standard_reading(s, free, beta, tolerance, max_occupied, max_range, out):
+    """Write into ``out`` what every cell of one reading (range ``s`` cells) shares.
+
+    ``free`` (a max-range reading kept as empty evidence) gives Region 2 up to s and
+    no Region 1.
+    """
+    out[0] = s
+    out[1] = -1.0 if free else tolerance
+    out[2] = s if free else s - tolerance  # Region 2 is r < this
+    out[3] = beta
+    out[4] = 1.0 / beta
+    out[5] = max_range
+    out[6] = 1.0 / max_range
+    out[7] = max_occupied
+
+
+@njit(cache=True)
+def standard_cell(r, alpha, c):
+    """P(s|O) of a cell (r cells, alpha degrees) from ``standard_reading``'s ``c``.
 
     Region 1 peaks at its near edge, and P(s|O) is exactly 0 at r = 0 on the axis:
-    the defects the paper criticises, kept on purpose. ``free`` (a max-range reading
-    kept as empty evidence) gives Region 2 up to s and no Region 1.
+    the defects the paper criticises, kept on purpose.
     """
-    if alpha > beta:
+    if alpha > c[3]:
         return 0.5
-    strength = ((max_range - r) / max_range + (beta - alpha) / beta) / 2.0
-    if free:
-        if r < s:
-            return 1.0 - strength
-        return 0.5
-    if abs(r - s) <= tolerance:
-        return strength * max_occupied
-    if r < s - tolerance:
+    strength = ((c[5] - r) * c[6] + (c[3] - alpha) * c[4]) / 2.0
+    if abs(r - c[0]) <= c[1]:
+        return strength * c[7]
+    if r < c[2]:
         return 1.0 - strength
     return 0.5
 

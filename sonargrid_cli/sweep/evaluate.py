@@ -70,12 +70,10 @@ def evaluate_point(tables: dict[str, GeometryTable], model_name: str, params: di
     """Every measure of one parameter set: the paper's three, the extra ones, and the true scores."""
     start = time.perf_counter()
     model = make_model(model_name, **params)
-    evidence = build_map(tables["a"], model)
+    evidence = build_map(tables["a"], model, parts=2)
     post_a = evidence.posterior()
     noise_total, noise_mean = derivative_noise(post_a, window)
-    even = build_map(tables["a"], model, 0, 2).posterior()
-    odd = build_map(tables["a"], model, 1, 2).posterior()
-    halves = map_agreement(even, odd, threshold)
+    halves = map_agreement(evidence.part_posterior(0), evidence.part_posterior(1), threshold)
     row = {
         "vsdns": vsdns_from_moments(evidence.count, evidence.total, evidence.total_sq),
         "noise_total": noise_total,

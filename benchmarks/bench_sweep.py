@@ -1,0 +1,95 @@
+"""Benchmark the sweep on the bundled paper logs; prints its figures.
+
+    python benchmarks/bench_sweep.py [--config configs/paper.yaml] [--skip-full]
+
+Figures: readings, table rows and build time, ms per map (compiled kernel), maps per
+second, the full sweep's wall time (2 maps per point: logs a and b) with 1 and 2
+workers, peak memory of the whole process tree, and the speed ratio against the
+straightforward reference of tests/reference.py, run in this process on the same log.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from sonargrid_cli.geometry import sensor_readings  # noqa: E402
+from sonargrid_cli.maps import build_map  # noqa: E402
+from sonargrid_cli.models import make_model  # noqa: E402
+from sonargrid_cli.sweep import load_config, run_sweep  # noqa: E402
+from sonargrid_cli.sweep.prepare import prepare  # noqa: E402
+from tests.reference import proposed_p, reference_map_vectorised_cone  # noqa: E402
+
+
+def peak_rss_mib() -> tuple[float, float]:
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return own, children
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--config", default=str(ROOT / "configs" / "paper.yaml"))
+    parser.add_argument("--skip-full", action="store_true", help="skip the full sweeps")
+    args = parser.parse_args()
+    config = load_config(args.config)
+
+    t0 = time.perf_counter()
+    inputs = prepare(config)
+    prepare_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    inputs = prepare(config)  # again, with the kernels compiled and cached
+    prepare_warm_s = time.perf_counter() - t0
+    table = inputs.tables["a"]
+    print(f"config: {args.config} ({len(inputs.points)} points, grid {inputs.grid.nx}x{inputs.grid.ny} "
+          f"at {inputs.grid.resolution} m)")
+    for key, log in inputs.logs.items():
+        print(f"log {key}: {len(log)} readings, table {inputs.tables[key].n_rows:,} rows "
+              f"({inputs.tables[key].nbytes / 2**20:.0f} MiB)")
+    print(f"prepare (logs, grid, both tables, truth): {prepare_s:.2f} s cold, {prepare_warm_s:.2f} s warm")
+
+    names = list(inputs.points.columns)
+    rows = inputs.points.to_numpy()
+    build_map(table, make_model(config.model, **dict(zip(names, rows[0]))))  # compile / load cache
+    sample = rows[np.linspace(0, len(rows) - 1, min(len(rows), 120)).astype(int)]
+    t0 = time.perf_counter()
+    for values in sample:
+        build_map(table, make_model(config.model, **dict(zip(names, values))), parts=2).posterior()
+    per_map = (time.perf_counter() - t0) / len(sample)
+    print(f"kernel: {per_map * 1e3:.1f} ms per map (mean over {len(sample)} parameter sets), "
+          f"{1 / per_map:.0f} maps/s on one core")
+
+    fig6 = make_model("proposed", p1=0.02, p2=0.15, p3=1.0, p4=0.98, p5=15)
+    t0 = time.perf_counter()
+    build_map(table, fig6).posterior()
+    fast = time.perf_counter() - t0
+    rd = sensor_readings(inputs.logs["a"])
+    t0 = time.perf_counter()
+    reference_map_vectorised_cone(rd.x, rd.y, rd.heading, rd.range_m, rd.no_echo, inputs.grid,
+                                  lambda r, a, s, free: proposed_p(r, a, s, 0.02, 0.15, 1.0, 0.98, 15, free),
+                                  15.0, 1.0, config.max_range_policy)
+    slow = time.perf_counter() - t0
+    print(f"reference (per reading: numpy cone, Python eq. 6 per cell), Figure 6 set: {slow:.2f} s per map; "
+          f"fast path {fast * 1e3:.1f} ms: {slow / fast:.0f}x")
+
+    if not args.skip_full:
+        for jobs in (1, 2):
+            with tempfile.TemporaryDirectory() as tmp:
+                outcome = run_sweep(config, Path(tmp) / "run", jobs=jobs, backend="loky", progress=False)
+            print(f"full sweep, {jobs} worker(s): {outcome.n_done} points ({2 * outcome.n_done} maps + "
+                  f"measures) in {outcome.wall_s:.1f} s wall, {outcome.n_failed} failed")
+    own, children = peak_rss_mib()
+    print(f"peak memory: {own:.0f} MiB this process, {children:.0f} MiB largest worker")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,491 @@
+"""The echo model of one sonar firing (sonar-physics.md sections 1-3).
+
+Every firing collects reflection candidates (plane feet, corner retro-reflectors,
+edge diffractors, image-method multipath to order 3, one-bounce images of corners and
+edges, diffuse patches of rough walls), gives each an echo level and a receiver
+margin, and reports the earliest echo whose margin clears the threshold. Candidates
+that cannot clear it even with a 5-sigma fluctuation are dropped before the costly
+occlusion test, so a whole run vectorises over firings, walls and candidates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from itertools import combinations, permutations
+
+import numpy as np
+
+from ..errors import InputError, ParameterError
+from .beam import FLOOR_DB, BeamTable, beam_table
+from .world import World, wedges
+
+DB_PER_NEPER2 = 40.0 / math.log(10.0)  # 20 log10(exp(-2 x^2)) = -DB_PER_NEPER2 * x^2
+
+# Codes for the kind of echo a reading came from (diagnostics and tests).
+NO_ECHO, PLANE, CORNER, EDGE, MULTIPATH, VERTEX_IMAGE, DIFFUSE, OUTLIER = range(8)
+KIND_NAMES = ("no-echo", "plane", "corner", "edge", "multipath", "vertex-image", "diffuse", "outlier")
+
+
+@dataclass(frozen=True)
+class SonarParams:
+    """Every constant of the echo model, with the defaults of sonar-physics.md section 4.
+
+    EJ marks engineering judgement. A world file's ``sonar:`` mapping overrides fields.
+    """
+
+    transducer_radius_mm: float = 19.2  # a, 1.513-in Polaroid 6500 [S3]
+    frequency_hz: float = 49_400.0  # f0 [S2]
+    pulse_cycles: int = 16  # pulse length T_p = cycles / f0
+    bandwidth_frac: float = 0.05  # beam averaged over f0 +- 5 % (EJ)
+    temperature_c: float = 20.0  # air; sets the true speed of sound
+    assumed_speed_m_s: float = 343.0  # what the firmware converts time of flight with
+    absorption_db_m: float = 1.64  # alpha, 20 C 50 % RH [S5]
+    m0_db: float = 40.0  # receiver margin of a head-on plane at 1 m (EJ)
+    sigma_a_db: float = 2.0  # ping-to-ping fluctuation of the margin (EJ)
+    r_min_m: float = 0.15  # closer echoes are skipped [S2]
+    r_max_m: float = 5.0  # listening window; no echo reads exactly this [S10, S11]
+    range_sigma_mm: float = 2.0  # constant part of the range noise (EJ)
+    range_sigma_frac: float = 0.002  # proportional part of the range noise (EJ)
+    quantum_mm: float = 1.0  # readings in whole mm [S11]
+    p_outlier: float = 0.005  # i.i.d. outliers, uniform over [r_min, r_max] (EJ)
+    multipath_order: int = 3  # 1: none, 2: A-B, 3: A-B and A-B-A
+    vertex_images: bool = True  # one-bounce wall images of corners and edges
+    corner_full_deg: float = 40.0  # corner at full strength for |gamma| below this (EJ)
+    corner_cutoff_deg: float = 45.0  # ... and gone at this bisector offset (EJ)
+    fan_half_deg: float = 60.0  # diffuse ray fan half-width
+    fan_step_deg: float = 0.5  # diffuse ray spacing
+    prune_sigmas: float = 5.0  # candidates this far below threshold are dropped early
+
+    def __post_init__(self):
+        positive = ("transducer_radius_mm", "frequency_hz", "pulse_cycles", "r_min_m",
+                    "r_max_m", "quantum_mm", "fan_step_deg", "assumed_speed_m_s")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ParameterError(f"sonar parameter {name} must be > 0, got {getattr(self, name)}")
+        for name in ("sigma_a_db", "range_sigma_mm", "range_sigma_frac", "absorption_db_m",
+                     "bandwidth_frac", "prune_sigmas"):
+            if getattr(self, name) < 0:
+                raise ParameterError(f"sonar parameter {name} must be >= 0, got {getattr(self, name)}")
+        if not self.r_min_m < self.r_max_m:
+            raise ParameterError("sonar parameter r_min_m must be below r_max_m")
+        if not 0 <= self.p_outlier <= 1:
+            raise ParameterError(f"sonar parameter p_outlier must be in [0, 1], got {self.p_outlier}")
+        if self.multipath_order not in (1, 2, 3):
+            raise ParameterError("sonar parameter multipath_order must be 1, 2 or 3")
+        if not 0 < self.corner_full_deg < self.corner_cutoff_deg <= 90:
+            raise ParameterError("need 0 < corner_full_deg < corner_cutoff_deg <= 90")
+        if self.temperature_c <= -273.15:
+            raise ParameterError("temperature_c must be above absolute zero")
+
+    @property
+    def sound_speed_m_s(self) -> float:
+        """c(T) = 331.3 sqrt(1 + T/273.15)."""
+        return 331.3 * math.sqrt(1.0 + self.temperature_c / 273.15)
+
+    @property
+    def wavenumber_per_mm(self) -> float:
+        return 2 * math.pi * self.frequency_hz / (self.sound_speed_m_s * 1e3)
+
+    @property
+    def bias_max_m(self) -> float:
+        """Threshold-crossing delay at zero margin, (c/2) T_p."""
+        return self.sound_speed_m_s / 2 * self.pulse_cycles / self.frequency_hz
+
+    @property
+    def bias_step_m(self) -> float:
+        """One carrier cycle of range, (c/2) / f0."""
+        return self.sound_speed_m_s / 2 / self.frequency_hz
+
+    def beam(self) -> BeamTable:
+        return beam_table(self.transducer_radius_mm, self.frequency_hz,
+                          self.sound_speed_m_s, self.bandwidth_frac)
+
+
+def params_with(overrides: dict, base: SonarParams = SonarParams(), source=None) -> SonarParams:
+    """``base`` with the fields of ``overrides`` replaced; unknown keys name ``source``."""
+    known = {f.name: f.type for f in fields(SonarParams)}
+    for key, value in overrides.items():
+        if key not in known:
+            raise InputError(source, f"sonar.{key}: unknown sonar parameter")
+        if isinstance(value, bool) != (key == "vertex_images") or not isinstance(value, (int, float)):
+            raise InputError(source, f"sonar.{key}: expected a number, got {value!r}")
+    try:
+        return replace(base, **overrides)
+    except ParameterError as exc:
+        raise InputError(source, str(exc)) from None
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A world compiled to arrays for the echo model (sonar-visible walls only)."""
+
+    p0: np.ndarray  # (W, 2) wall starts, m
+    p1: np.ndarray  # (W, 2) wall ends
+    tangent: np.ndarray  # (W, 2) unit vectors p0 -> p1
+    normal: np.ndarray  # (W, 2) unit normals (left of the tangent)
+    length: np.ndarray  # (W,)
+    refl_db: np.ndarray  # (W,) 20 log10 R
+    rough_mm: np.ndarray  # (W,) roughness h rms
+    diffuse_db: np.ndarray  # (W,) S_d, NaN where the wall does not scatter
+    vx: np.ndarray  # (K, 2) vertex positions
+    v_start: np.ndarray  # (K,) sector start angle
+    v_width: np.ndarray  # (K,) sector width
+    v_corner: np.ndarray  # (K,) True: retro-reflecting corner, False: edge
+    v_bisector: np.ndarray  # (K, 2) unit bisector of the sector
+    v_walls: np.ndarray  # (K, 2) scene wall indices bounding the sector (-1: none)
+    v_edge_db: np.ndarray  # (K,) diffraction strength E
+    seq2: np.ndarray  # (P, 2) wall pairs for A-B multipath
+    seq3: np.ndarray  # (Q, 3) wall triples A-B-A
+
+
+def build_scene(world: World) -> Scene:
+    """Compile the sonar-visible walls of ``world`` and its corners and edges."""
+    keep = [i for i, w in enumerate(world.walls) if w.material.sonar_visible]
+    remap = {i: j for j, i in enumerate(keep)}
+    walls = [world.walls[i] for i in keep]
+    p0 = np.array([w.start for w in walls], dtype=float).reshape(-1, 2)
+    p1 = np.array([w.end for w in walls], dtype=float).reshape(-1, 2)
+    length = np.linalg.norm(p1 - p0, axis=1)
+    tangent = (p1 - p0) / np.maximum(length, 1e-12)[:, None]
+    normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+    ws = wedges(world)
+    vx = np.array([(v.x, v.y) for v in ws], dtype=float).reshape(-1, 2)
+    start = np.array([v.start_rad for v in ws], dtype=float)
+    width = np.array([v.width_rad for v in ws], dtype=float)
+    mid = start + width / 2
+    vwalls = np.full((len(ws), 2), -1, dtype=np.int64)
+    for k, v in enumerate(ws):
+        for j, i in enumerate(v.walls[:2]):
+            vwalls[k, j] = remap[i]
+    corner = np.array([v.kind == "corner" for v in ws], dtype=bool)
+    adjacent = {tuple(sorted(p)) for p, c in zip(vwalls.tolist(), corner) if c}
+    n = len(walls)
+    seq2 = [p for p in combinations(range(n), 2) if p not in adjacent]
+    seq3 = [(a, b, a) for a, b in permutations(range(n), 2)]
+    return Scene(
+        p0=p0, p1=p1, tangent=tangent, normal=normal, length=length,
+        refl_db=np.array([20 * math.log10(w.material.reflectivity) for w in walls]),
+        rough_mm=np.array([w.material.roughness_mm for w in walls]),
+        diffuse_db=np.array([np.nan if w.material.diffuse_db is None else w.material.diffuse_db
+                             for w in walls]),
+        vx=vx, v_start=start, v_width=width, v_corner=corner,
+        v_bisector=np.stack([np.cos(mid), np.sin(mid)], axis=1).reshape(-1, 2),
+        v_walls=vwalls,
+        v_edge_db=np.array([v.edge_db for v in ws], dtype=float),
+        seq2=np.array(seq2, dtype=np.int64).reshape(-1, 2),
+        seq3=np.array(seq3, dtype=np.int64).reshape(-1, 3),
+    )
+
+
+# ---------------------------------------------------------------- geometry helpers
+
+def _dot(a, b):
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+
+
+def _cross(a, b):
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _mirror(p, p0, normal):
+    """Reflect points ``p`` in the lines through ``p0`` with unit ``normal``."""
+    d = _dot(p - p0, normal)
+    return p - 2 * d[..., None] * normal
+
+
+def _off_axis(direction, axis):
+    """Angle between ``direction`` vectors and unit ``axis`` vectors (radians, 0..pi)."""
+    norm = np.maximum(np.hypot(direction[..., 0], direction[..., 1]), 1e-12)
+    return np.arccos(np.clip(_dot(direction, axis) / norm, -1.0, 1.0))
+
+
+def _specular_db(scene, wall, cos_psi, k_mm):
+    """20 log10 of R exp(-2 (k h cos psi)^2): reflectivity cut by roughness (Ament)."""
+    x = k_mm * scene.rough_mm[wall] * cos_psi
+    return scene.refl_db[wall] - DB_PER_NEPER2 * x * x
+
+
+def blocked(p, q, scene: Scene, eps: float = 1e-7) -> np.ndarray:
+    """True where the open segment ``p -> q`` crosses or touches a wall.
+
+    Contacts at the segment's own ends (the reflection points) do not count.
+    """
+    d = (q - p)[:, None, :]
+    e = (scene.p1 - scene.p0)[None]
+    w = scene.p0[None] - p[:, None, :]
+    den = _cross(d, e)
+    ok = np.abs(den) > 1e-12
+    den = np.where(ok, den, 1.0)
+    t = _cross(w, e) / den
+    u = _cross(w, d) / den
+    hit = ok & (t > eps) & (t < 1 - eps) & (u >= -1e-9) & (u <= 1 + 1e-9)
+    return hit.any(axis=1)
+
+
+# ---------------------------------------------------------------- candidates
+# Each returns (kind, r, margin_without_noise, valid, legs) over (F, K) candidates;
+# legs are (start, end) point arrays to test for occlusion.
+
+def _planes(S, U, sc, prm, beam):
+    rel = S[:, None, :] - sc.p0[None]
+    u = _dot(rel, sc.tangent[None])
+    r = np.abs(_dot(rel, sc.normal[None]))
+    foot = sc.p0[None] + u[..., None] * sc.tangent[None]
+    valid = (u > 0) & (u < sc.length[None]) & (r > 1e-9)
+    theta = _off_axis(foot - S[:, None, :], U[:, None, :])
+    wall = np.arange(len(sc.length))[None]
+    m = (2 * beam.one_way_db(theta) + _specular_db(sc, wall, 1.0, prm.wavenumber_per_mm)
+         - prm.absorption_db_m * (2 * r - 2) + prm.m0_db)
+    Sb = np.broadcast_to(S[:, None, :], foot.shape)
+    return PLANE, r, m, valid, [(Sb, foot)]
+
+
+def _vertex_level(v, sc, prm, beam, theta, extra_db):
+    """Margins of corners and edges seen from points at ``V + v`` (v: (..., K, 2))."""
+    r = np.maximum(np.hypot(v[..., 0], v[..., 1]), 1e-12)
+    ang = np.arctan2(v[..., 1], v[..., 0])
+    rel = (ang - sc.v_start) % (2 * np.pi)
+    inside = (rel > 1e-6) & (rel < sc.v_width - 1e-6)
+    absorb = prm.absorption_db_m * (2 * r - 2)
+    gamma = np.degrees(_off_axis(v, sc.v_bisector))
+    taper = 20 * np.log10(np.clip((prm.corner_cutoff_deg - gamma)
+                                  / (prm.corner_cutoff_deg - prm.corner_full_deg), 1e-10, 1.0))
+    vhat = v / r[..., None]
+    wa, wb = sc.v_walls[:, 0], sc.v_walls[:, 1]
+    corner_r = (_specular_db(sc, wa, np.abs(_dot(vhat, sc.normal[wa])), prm.wavenumber_per_mm)
+                + _specular_db(sc, wb, np.abs(_dot(vhat, sc.normal[wb])), prm.wavenumber_per_mm))
+    two_way = 2 * beam.one_way_db(theta)
+    m = np.where(sc.v_corner, two_way + corner_r + taper,
+                 two_way + sc.v_edge_db - 20 * np.log10(r)) - absorb + prm.m0_db + extra_db
+    return r, m, inside
+
+
+def _vertices(S, U, sc, prm, beam):
+    v = S[:, None, :] - sc.vx[None]
+    theta = _off_axis(-v, U[:, None, :])
+    r, m, inside = _vertex_level(v, sc, prm, beam, theta, 0.0)
+    kind = np.where(sc.v_corner, CORNER, EDGE)[None]
+    V = np.broadcast_to(sc.vx[None], v.shape)
+    Sb = np.broadcast_to(S[:, None, :], v.shape)
+    return kind, r, m, inside, [(Sb, V)]
+
+
+def _vertex_images(S, U, sc, prm, beam):
+    """S -> wall A -> vertex -> wall A -> S, as the vertex seen from S's image in A."""
+    F, W, K = len(S), len(sc.length), len(sc.vx)
+    img = _mirror(S[:, None, :], sc.p0[None], sc.normal[None])  # (F, W, 2)
+    img4 = img[:, :, None, :]
+    V = sc.vx[None, None]
+    dI = _dot(img4 - sc.p0[None, :, None], sc.normal[None, :, None])  # (F, W, 1)
+    dV = _dot(V - sc.p0[None, :, None], sc.normal[None, :, None])  # (1, W, K)
+    cross = (dI * dV < 0) & (np.abs(dV) > 1e-6)
+    t = dI / np.where(cross, dI - dV, 1.0)
+    P = img4 + t[..., None] * (V - img4)
+    u = _dot(P - sc.p0[None, :, None], sc.tangent[None, :, None])
+    own = (sc.v_walls[None, :, :] == np.arange(W)[:, None, None]).any(axis=2)  # (W, K)
+    valid = cross & (u > 1e-6) & (u < sc.length[None, :, None] - 1e-6) & ~own[None]
+    Sb = np.broadcast_to(S[:, None, None, :], P.shape)
+    theta = _off_axis(P - Sb, U[:, None, None, :])
+    leg = V - P
+    cos_psi = np.abs(_dot(leg, sc.normal[None, :, None])) / np.maximum(
+        np.hypot(leg[..., 0], leg[..., 1]), 1e-12)
+    wall = np.arange(W)[None, :, None]
+    extra = 2 * _specular_db(sc, wall, cos_psi, prm.wavenumber_per_mm)
+    r, m, inside = _vertex_level(img4 - V, sc, prm, beam, theta, extra)
+    shape = (F, W * K)
+    Vb = np.broadcast_to(V, P.shape)
+    return (VERTEX_IMAGE, r.reshape(shape), m.reshape(shape), (valid & inside).reshape(shape),
+            [(Sb.reshape(F, -1, 2), P.reshape(F, -1, 2)), (P.reshape(F, -1, 2), Vb.reshape(F, -1, 2))])
+
+
+def _multipath(S, U, sc, prm, beam, seq):
+    """Image-method paths S -> w1 -> ... -> wn -> S for wall sequences ``seq`` (P, n)."""
+    n = seq.shape[1]
+    Sb = np.broadcast_to(S[:, None, :], (len(S), len(seq), 2))
+    images = [None] * n
+    img = Sb
+    for k in range(n - 1, -1, -1):
+        img = _mirror(img, sc.p0[seq[:, k]][None], sc.normal[seq[:, k]][None])
+        images[k] = img
+    X = Sb
+    valid = np.ones(Sb.shape[:2], dtype=bool)
+    refl = np.zeros(Sb.shape[:2])
+    points = []
+    for k in range(n):
+        w = seq[:, k]
+        p0, nrm = sc.p0[w][None], sc.normal[w][None]
+        dX = _dot(X - p0, nrm)
+        dR = _dot(images[k] - p0, nrm)
+        cross = dX * dR < 0
+        t = dX / np.where(cross, dX - dR, 1.0)
+        P = X + t[..., None] * (images[k] - X)
+        u = _dot(P - p0, sc.tangent[w][None])
+        valid &= cross & (u > 1e-6) & (u < sc.length[w][None] - 1e-6)
+        leg = P - X
+        cos_psi = np.abs(_dot(leg, nrm)) / np.maximum(np.hypot(leg[..., 0], leg[..., 1]), 1e-12)
+        refl = refl + _specular_db(sc, w[None], cos_psi, prm.wavenumber_per_mm)
+        points.append(P)
+        X = P
+    path = np.hypot(*(images[0] - Sb).transpose(2, 0, 1))
+    theta_t = _off_axis(points[0] - Sb, U[:, None, :])
+    theta_r = _off_axis(points[-1] - Sb, U[:, None, :])
+    m = (beam.one_way_db(theta_t) + beam.one_way_db(theta_r) + refl
+         - prm.absorption_db_m * (path - 2) + prm.m0_db)
+    ends = [Sb, *points, Sb]
+    return MULTIPATH, path / 2, m, valid, list(zip(ends[:-1], ends[1:]))
+
+
+def _fan(sc, prm, beam):
+    """Ray offsets of the diffuse fan that could ever clear the threshold."""
+    if not np.isfinite(sc.diffuse_db).any():
+        return np.zeros(0)
+    phi = np.deg2rad(np.arange(-prm.fan_half_deg, prm.fan_half_deg + 1e-9, prm.fan_step_deg))
+    best = (np.nanmax(sc.diffuse_db) + prm.m0_db + prm.prune_sigmas * prm.sigma_a_db
+            - 10 * math.log10(prm.r_min_m) - prm.absorption_db_m * (2 * prm.r_min_m - 2))
+    return phi[2 * beam.one_way_db(phi) + best >= 0]
+
+
+def _diffuse(S, U, sc, prm, beam, phi):
+    """First wall hit by each fan ray; rough walls scatter a patch echo back."""
+    heading = np.arctan2(U[:, 1], U[:, 0])
+    ang = heading[:, None] + phi[None]
+    d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)  # (F, R, 2)
+    e = (sc.p1 - sc.p0)[None, None]
+    w = sc.p0[None, None] - S[:, None, None, :]
+    dd = d[:, :, None, :]
+    den = _cross(dd, e)
+    ok = np.abs(den) > 1e-12
+    den = np.where(ok, den, 1.0)
+    t = _cross(w, e) / den
+    u = _cross(w, dd) / den
+    hit = ok & (t > 1e-9) & (u >= 0) & (u <= 1)
+    t = np.where(hit, t, np.inf)
+    first = np.argmin(t, axis=2)
+    r = np.take_along_axis(t, first[..., None], axis=2)[..., 0]
+    sd = sc.diffuse_db[first]
+    valid = np.isfinite(r) & np.isfinite(sd)
+    r = np.where(valid, r, 1.0)
+    cos_psi = np.maximum(np.abs(_dot(d, sc.normal[first])), 1e-12)
+    m = (2 * beam.one_way_db(phi)[None] + np.where(valid, sd, FLOOR_DB) + 20 * np.log10(cos_psi)
+         - 10 * np.log10(r) - prm.absorption_db_m * (2 * r - 2) + prm.m0_db)
+    return DIFFUSE, r, m, valid, []
+
+
+# ---------------------------------------------------------------- firing
+
+def _candidates(S, U, sc, prm, beam, phi):
+    """Survivors of all candidate kinds: (firing index, r, margin, kind) arrays."""
+    gens = [_planes(S, U, sc, prm, beam)]
+    if len(sc.vx):
+        gens.append(_vertices(S, U, sc, prm, beam))
+        if prm.vertex_images:
+            gens.append(_vertex_images(S, U, sc, prm, beam))
+    if prm.multipath_order >= 2 and len(sc.seq2):
+        gens.append(_multipath(S, U, sc, prm, beam, sc.seq2))
+    if prm.multipath_order >= 3 and len(sc.seq3):
+        gens.append(_multipath(S, U, sc, prm, beam, sc.seq3))
+    if len(phi):
+        gens.append(_diffuse(S, U, sc, prm, beam, phi))
+    cutoff = -prm.prune_sigmas * prm.sigma_a_db
+    out = []
+    for kind, r, m, valid, legs in gens:
+        keep = valid & (m >= cutoff) & (r >= prm.r_min_m) & (r <= prm.r_max_m)
+        fid, cid = np.nonzero(keep)
+        if fid.size and legs:
+            occluded = np.zeros(fid.size, dtype=bool)
+            for a, b in legs:
+                occluded |= blocked(a[fid, cid], b[fid, cid], sc)
+            fid, cid = fid[~occluded], cid[~occluded]
+        kinds = np.broadcast_to(kind, r.shape)[fid, cid]
+        out.append((fid, r[fid, cid], m[fid, cid], kinds))
+    return [np.concatenate(parts) for parts in zip(*out)]
+
+
+def fire_batch(
+    sensor_xy_m: np.ndarray,
+    heading_rad: np.ndarray,
+    scene: Scene,
+    params: SonarParams,
+    rng: np.random.Generator,
+    return_kind: bool = False,
+    chunk: int = 256,
+):
+    """Simulate many firings at once.
+
+    Parameters
+    ----------
+    sensor_xy_m : (N, 2) array
+        Transducer positions in the scene's frame, metres.
+    heading_rad : (N,) array
+        Acoustic-axis directions, radians CCW from +x.
+    scene : Scene
+        From :func:`build_scene`.
+    params : SonarParams
+    rng : numpy.random.Generator
+        All randomness (margin fluctuation, range noise, outliers) comes from it.
+    return_kind : bool
+        Also return what each reading came from (``KIND_NAMES`` codes).
+
+    Returns
+    -------
+    range_mm : (N,) float array
+        Readings in whole millimetres; ``r_max`` exactly where nothing echoed.
+    """
+    S_all = np.asarray(sensor_xy_m, dtype=float).reshape(-1, 2)
+    H_all = np.asarray(heading_rad, dtype=float).reshape(-1)
+    if len(S_all) != len(H_all):
+        raise ValueError("sensor_xy_m and heading_rad must have the same length")
+    beam = params.beam()
+    phi = _fan(scene, params, beam)
+    scale = params.assumed_speed_m_s / params.sound_speed_m_s
+    ranges = np.empty(len(S_all))
+    kinds = np.empty(len(S_all), dtype=np.int64)
+    for lo in range(0, len(S_all), chunk):
+        S, H = S_all[lo:lo + chunk], H_all[lo:lo + chunk]
+        U = np.stack([np.cos(H), np.sin(H)], axis=1)
+        fid, r, m, kind = _candidates(S, U, scene, params, beam, phi)
+        m = m + params.sigma_a_db * rng.standard_normal(m.size)
+        heard = m >= 0
+        fid, r, m, kind = fid[heard], r[heard], m[heard], kind[heard]
+        bias = params.bias_max_m * 10 ** (-m / 20)
+        bias = np.round(bias / params.bias_step_m) * params.bias_step_m
+        arrival = r + bias
+        order = np.lexsort((arrival, fid))
+        first = order[np.r_[True, fid[order][1:] != fid[order][:-1]]] if order.size else order
+        n = len(S)
+        echo = np.full(n, np.nan)
+        kind_n = np.full(n, NO_ECHO)
+        echo[fid[first]] = arrival[first]
+        kind_n[fid[first]] = kind[first]
+        true_r = np.where(np.isnan(echo), 0.0, echo)
+        noise = np.hypot(params.range_sigma_mm, params.range_sigma_frac * true_r * 1e3)
+        mm = true_r * scale * 1e3 + noise * rng.standard_normal(n)
+        mm = np.clip(mm, params.r_min_m * 1e3, params.r_max_m * 1e3)
+        mm = np.where(np.isnan(echo), params.r_max_m * 1e3, mm)
+        outlier = rng.random(n) < params.p_outlier
+        wild = rng.uniform(params.r_min_m * 1e3, params.r_max_m * 1e3, n)
+        mm = np.where(outlier, wild, mm)
+        kind_n = np.where(outlier, OUTLIER, kind_n)
+        q = params.quantum_mm
+        ranges[lo:lo + n] = np.where(mm >= params.r_max_m * 1e3, params.r_max_m * 1e3,
+                                     np.round(mm / q) * q)
+        kinds[lo:lo + n] = kind_n
+    return (ranges, kinds) if return_kind else ranges
+
+
+def fire(
+    sensor_xy_m,
+    heading_rad: float,
+    world_geometry: Scene | World,
+    params: SonarParams = SonarParams(),
+    rng: np.random.Generator | None = None,
+) -> float:
+    """One reading, in mm, of a transducer at ``sensor_xy_m`` aimed along ``heading_rad``.
+
+    Pass a :class:`Scene` (``build_scene(world)``, once) when firing repeatedly.
+    """
+    scene = world_geometry if isinstance(world_geometry, Scene) else build_scene(world_geometry)
+    rng = np.random.default_rng() if rng is None else rng
+    return float(fire_batch(np.asarray(sensor_xy_m, dtype=float)[None], np.array([heading_rad]),
+                            scene, params, rng)[0])

@@ -1,0 +1,119 @@
+"""``sonargrid import``: sonar logs recorded by other tools (``import rosbag``)."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import click
+
+from ..imports.rosbag import (
+    DEFAULT_POSE_TOPIC,
+    DEFAULT_SONAR_TOPIC,
+    POSE_LOOKUPS,
+    STAMP_SOURCES,
+    RosbagImportOptions,
+    RosbagImportWarning,
+    import_rosbag,
+)
+from ..logs import load_robot, write_log
+from .common import one_line_errors
+
+
+@click.group("import")
+def import_group() -> None:
+    """Turn recordings made by other tools into sonar logs.
+
+    \b
+    Example:
+      sonargrid import rosbag run1.bag --out run1.sonarlog --robot amigo
+    """
+
+
+def _parse_sonar_map(ctx, param, values) -> dict:
+    mapping = {}
+    for value in values:
+        name, sep, number = value.rpartition("=")
+        try:
+            if not sep or not name:
+                raise ValueError
+            mapping[name] = int(number)
+            if mapping[name] < 0:
+                raise ValueError
+        except ValueError:
+            raise click.BadParameter(f"expected NAME=N with N a sonar number >= 0 (got {value!r})",
+                                     ctx=ctx, param=param) from None
+    return mapping
+
+
+def _parse_topics(ctx, param, values):
+    if not values:
+        return None
+    topics = tuple(t.strip() for value in values for t in value.split(",") if t.strip())
+    if not topics:
+        raise click.BadParameter("name at least one topic", ctx=ctx, param=param)
+    return topics
+
+
+@import_group.command("rosbag")
+@click.argument("bag", type=click.Path(path_type=Path))
+@click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="The sonar log to write, e.g. run1.sonarlog.")
+@click.option("--robot", default="p3dx", show_default=True,
+              help="Robot profile (p3dx, amigo, amigo-sh, or a profile YAML): sonar mounts and max range.")
+@click.option("--pose-topic", default=DEFAULT_POSE_TOPIC, show_default=True,
+              help="nav_msgs/Odometry topic, e.g. /odom.")
+@click.option("--sonar-topic", default=DEFAULT_SONAR_TOPIC, show_default=True,
+              help="sensor_msgs/PointCloud topic of echo end points (point i is sonar i).")
+@click.option("--range-topics", multiple=True, callback=_parse_topics, metavar="TOPICS",
+              help="Read sensor_msgs/Range topics instead of the point cloud: names or patterns, "
+                   "comma-separated or repeated, e.g. '/sonar/*'. "
+                   "[default: the point cloud; every Range topic if the bag has none]")
+@click.option("--sonar-map", multiple=True, callback=_parse_sonar_map, metavar="NAME=N",
+              help="Range frame id or topic -> sonar number, repeatable, e.g. front_left=1 "
+                   "[default: the trailing number of the frame id or topic, as in sonar_3 or /sonar/3].")
+@click.option("--stamps", type=click.Choice(STAMP_SOURCES), default="header", show_default=True,
+              help="Message times: header stamps, or the bag's record times.")
+@click.option("--pose-lookup", type=click.Choice(POSE_LOOKUPS), default="interpolate", show_default=True,
+              help="Pose at a reading's time: interpolated odometry, or the nearest earlier pose.")
+@click.option("--changed-only", is_flag=True,
+              help="Keep a transducer's reading only when its range changed (RosAria repeats "
+                   "each transducer's latest reading in every cloud).")
+@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+@one_line_errors
+def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, stamps, pose_lookup,
+           changed_only, force):
+    """Import a RosAria recording (ROS 1 .bag file or ROS 2 bag directory) as a sonar log.
+
+    Reads the odometry (--pose-topic) and the sonar point cloud (--sonar-topic) or
+    sensor_msgs/Range topics (--range-topics). Each reading gets the odometry at its
+    time, in the robot's start frame (the first pose is the origin). Readings at the
+    maximum range stay at the robot profile's maximum. No ROS install is needed.
+
+    \b
+    Examples:
+      sonargrid import rosbag run1.bag --out run1.sonarlog --robot amigo
+      sonargrid import rosbag run2/ --out run2.sonarlog --robot p3dx \\
+          --range-topics '/sonar/*' --sonar-map sonar_front=3
+    """
+    if out.exists() and not force:
+        raise click.ClickException(f"{out} exists (use --force to overwrite)")
+    if out.is_dir():
+        raise click.ClickException(f"{out} is a directory, not a log file")
+    profile = load_robot(robot)
+    options = RosbagImportOptions(pose_topic=pose_topic, sonar_topic=sonar_topic,
+                                  range_topics=range_topics, sonar_map=sonar_map, stamps=stamps,
+                                  pose_lookup=pose_lookup, changed_only=changed_only)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RosbagImportWarning)
+        header, frame = import_rosbag(bag, profile, options)
+    for warning in caught:
+        if issubclass(warning.category, RosbagImportWarning):
+            click.echo(f"warning: {warning.message}", err=True)
+        else:
+            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_log(out, header, frame)
+    duration = float(frame["t_s"].iloc[-1] - frame["t_s"].iloc[0]) if len(frame) else 0.0
+    click.echo(f"{len(frame)} readings over {duration:.1f} s from {', '.join(header['sonar_topics'])} "
+               f"-> {out}", err=True)

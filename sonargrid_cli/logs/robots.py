@@ -5,10 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import yaml
-
 from ..errors import InputError
 from ..resources import CONFIGS_DIR
+from ..yamlfile import read_yaml_file
 
 ROBOTS_DIR = CONFIGS_DIR / "robots"
 
@@ -45,12 +44,7 @@ def load_robot(name_or_path: str | Path) -> RobotProfile:
             raise InputError(
                 None, f"unknown robot {name_or_path!r} (known: {', '.join(available_robots())})"
             )
-    if not path.is_file():
-        raise InputError(path, "no such robot file")
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise InputError(path, f"not valid YAML: {exc}") from None
+    doc = read_yaml_file(path, "robot")
     if not isinstance(doc, dict):
         raise InputError(path, "a robot file must be a YAML mapping")
     try:

@@ -21,9 +21,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
 
 from ..errors import InputError
+from ..yamlfile import read_yaml_file
 
 
 @dataclass(frozen=True)
@@ -112,11 +112,4 @@ def drive_from_dict(doc, path: str | Path | None = None) -> Drive:
 
 def load_drive(path: str | Path) -> Drive:
     """Read and validate a drive YAML file."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(path, "no such drive file")
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise InputError(path, f"not valid YAML: {exc}") from None
-    return drive_from_dict(doc, path)
+    return drive_from_dict(read_yaml_file(path, "drive"), path)

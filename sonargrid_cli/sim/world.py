@@ -22,9 +22,9 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..errors import InputError
+from ..yamlfile import read_yaml_file
 
 CORNER_TOLERANCE_DEG = 10.0  # a wedge of 90 +- this is a retro-reflecting corner
 STRAIGHT_TOLERANCE_DEG = 10.0  # a wedge of 180 +- this is a straight joint: no vertex
@@ -182,14 +182,7 @@ def world_from_dict(doc, path: str | Path | None = None) -> World:
 
 def load_world(path: str | Path) -> World:
     """Read and validate a world YAML file."""
-    path = Path(path)
-    if not path.is_file():
-        raise InputError(path, "no such world file")
-    try:
-        doc = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise InputError(path, f"not valid YAML: {exc}") from None
-    return world_from_dict(doc, path)
+    return world_from_dict(read_yaml_file(path, "world"), path)
 
 
 def transform_world(world: World, pose: tuple[float, float, float]) -> World:

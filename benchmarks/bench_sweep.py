@@ -11,9 +11,9 @@ straightforward reference of tests/reference.py, run in this process on the same
 from __future__ import annotations
 
 import argparse
-import resource
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -30,10 +30,38 @@ from sonargrid_cli.sweep.prepare import prepare  # noqa: E402
 from tests.reference import proposed_p, reference_map_vectorised_cone  # noqa: E402
 
 
-def peak_rss_mib() -> tuple[float, float]:
-    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
-    return own, children
+class TreeMemory:
+    """Samples the resident memory of this process and all its descendants (the workers)."""
+
+    def __init__(self, interval_s: float = 0.1):
+        import psutil
+
+        self._process = psutil.Process()
+        self._interval = interval_s
+        self.peak_mib = 0.0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        import psutil
+
+        while not self._stop.is_set():
+            total = 0
+            for proc in [self._process, *self._process.children(recursive=True)]:
+                try:
+                    total += proc.memory_info().rss
+                except psutil.Error:
+                    pass
+            self.peak_mib = max(self.peak_mib, total / 2**20)
+            time.sleep(self._interval)
+
+    def __enter__(self) -> "TreeMemory":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
 
 
 def main() -> None:
@@ -83,12 +111,11 @@ def main() -> None:
 
     if not args.skip_full:
         for jobs in (1, 2):
-            with tempfile.TemporaryDirectory() as tmp:
+            with tempfile.TemporaryDirectory() as tmp, TreeMemory() as memory:
                 outcome = run_sweep(config, Path(tmp) / "run", jobs=jobs, backend="loky", progress=False)
             print(f"full sweep, {jobs} worker(s): {outcome.n_done} points ({2 * outcome.n_done} maps + "
-                  f"measures) in {outcome.wall_s:.1f} s wall, {outcome.n_failed} failed")
-    own, children = peak_rss_mib()
-    print(f"peak memory: {own:.0f} MiB this process, {children:.0f} MiB largest worker")
+                  f"measures) in {outcome.wall_s:.1f} s wall, {outcome.n_failed} failed; "
+                  f"peak memory {memory.peak_mib:.0f} MiB (this process and its workers)")
 
 
 if __name__ == "__main__":

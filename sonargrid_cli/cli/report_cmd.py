@@ -1,0 +1,41 @@
+"""``sonargrid report``: the paper's figures and tables from a sweep's run directory."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from .common import one_line_errors
+
+DEFAULT_RUN_DIR = Path("runs") / "paper"
+
+
+@click.command("report")
+@click.argument("run_dir", required=False, type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(path_type=Path, file_okay=False),
+              help="Report directory (default: RUN_DIR/report).")
+@click.option("--bins", type=click.IntRange(min=1), help="VSDNS histogram bins (default: the config's, 14).")
+@one_line_errors
+def report(run_dir, out, bins):
+    """Write the report of a sweep (RUN_DIR, default runs/paper).
+
+    Writes index.html (one self-contained page, readable offline), figures/*.png,
+    summary.md and summary.json: the sensor models, standard against proposed, the
+    VSDNS histogram and Tables 1-2, the derivative and two-run measures and, where
+    the true map is known, how well each ground-free measure finds good maps.
+
+    \b
+    Examples:
+      sonargrid sweep && sonargrid report
+      sonargrid report runs/smoke --out /tmp/smoke-report
+    """
+    from ..report import build_report
+
+    outcome = build_report(run_dir or DEFAULT_RUN_DIR, out, bins)
+    click.echo(f"{outcome.index}: {len(outcome.figures)} figures, summary in "
+               f"{outcome.out_dir / 'summary.md'} and {outcome.out_dir / 'summary.json'}")
+    if not outcome.complete:
+        click.echo(f"warning: the run is {outcome.status} "
+                   f"({outcome.summary['run']['done']} of {outcome.summary['run']['n_points']} points); "
+                   "the report covers only the points done", err=True)

@@ -1,0 +1,157 @@
+"""The sweep's figures: maps side by side (Figures 6, 8, 9, 10), the VSDNS histogram
+(Figure 7), the parameters' tendencies, and each measure against the true map score.
+
+Each function draws one PNG and returns its path; maps use
+:func:`sonargrid_cli.render.maps.draw_map` (red occupied, blue empty, axes in metres).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..render.maps import MAP_CMAP, draw_map  # noqa: E402
+
+DPI = 110
+
+
+def maps_figure(panels: list[tuple[str, np.ndarray]], grid, path: Path, ncols: int = 3,
+                title: str | None = None, panel_inches: float = 4.2) -> Path:
+    """Several maps in a grid of panels with one shared colour bar. ``panels``: (title, posterior)."""
+    n = len(panels)
+    ncols = max(1, min(ncols, n))
+    nrows = math.ceil(n / ncols)
+    aspect = grid.ny / grid.nx
+    lines = max(name.count("\n") + 1 for name, _ in panels)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_inches * ncols + 1.2,
+                                                    (panel_inches * 0.82 * aspect + 0.7 + 0.2 * lines) * nrows
+                                                    + (0.5 if title else 0.2)),
+                             dpi=DPI, squeeze=False)
+    image = None
+    for ax, (name, post) in zip(axes.flat, panels):
+        image = draw_map(ax, post, grid, None, colorbar=False)
+        ax.set_title(name, fontsize=8.5)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    if title:
+        fig.suptitle(title, fontsize=11)
+    width = fig.get_figwidth()  # keep 1.2 inches on the right for the colour bar and its label
+    fig.tight_layout(rect=(0, 0, 1 - 1.2 / width, 1))
+    cax = fig.add_axes((1 - 1.05 / width, 0.15, 0.18 / width, 0.7))
+    fig.colorbar(image, cax=cax, label="P(occupied)")
+    fig.savefig(path, bbox_inches="tight", pad_inches=0.15)
+    plt.close(fig)
+    return path
+
+
+def truth_figure(truth: np.ndarray, grid, path: Path) -> Path:
+    """The true map on the sweep's grid (occupied cells red)."""
+    fig, ax = plt.subplots(figsize=(5.2, 5.2 * grid.ny / grid.nx + 0.5), dpi=DPI)
+    ax.imshow(np.where(truth > 0, 1.0, 0.0), origin="lower", extent=grid.extent, cmap=MAP_CMAP, vmin=0, vmax=1,
+              interpolation="nearest")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title("True map: red occupied, blue free", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def histogram_figure(tables: dict, path: Path) -> Path:
+    """Figure 7: VSDNS histogram, the lowest bin (the paper's "flat interval") highlighted."""
+    rows = tables["histogram"]
+    lefts = np.array([r["from"] for r in rows])
+    widths = np.array([r["to"] - r["from"] for r in rows])
+    counts = np.array([r["count"] for r in rows])
+    if not np.any(widths > 0):  # every value equal
+        widths = np.full_like(lefts, max(abs(lefts[0]) * 0.01, 1e-6))
+    fig, ax = plt.subplots(figsize=(8, 4.2), dpi=DPI)
+    colours = ["tab:red"] + ["tab:blue"] * (len(rows) - 1)
+    ax.bar(lefts, counts, width=widths, align="edge", color=colours, edgecolor="white", alpha=0.85)
+    for left, w, c in zip(lefts, widths, counts):
+        if c:
+            ax.text(left + w / 2, c, str(int(c)), ha="center", va="bottom", fontsize=8)
+    ax.set_xlabel("VSDNS (mean of the non-zero per-cell standard deviations)")
+    ax.set_ylabel("parameter sets")
+    low = tables["lowest_bin"]
+    ax.set_title(f"{tables['n_values']} maps in {tables['bins']} bins; lowest bin (red) "
+                 f"[{low['from']:.5g}, {low['to']:.5g}) holds {low['count']} sets", fontsize=10)
+    ax.set_ylim(0, max(counts.max() * 1.15, 1))
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def tendencies_figure(frame, rows: list[dict], lowest_top: float, path: Path, column: str = "vsdns") -> Path:
+    """VSDNS against each free parameter: every set (dots), the mean and the minimum at each value."""
+    n = max(len(rows), 1)
+    ncols = min(n, 3)
+    nrows = math.ceil(n / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.4 * ncols, 3.4 * nrows), dpi=DPI, squeeze=False)
+    rng = np.random.default_rng(0)
+    for ax, row in zip(axes.flat, rows):
+        x = frame[row["parameter"]].to_numpy(dtype=float)
+        y = frame[column].to_numpy(dtype=float)
+        values = np.array([v["value"] for v in row["per_value"]])
+        span = np.ptp(values) if values.size > 1 else 1.0
+        step = np.min(np.diff(values)) if values.size > 1 else 1.0
+        jitter = rng.uniform(-0.15, 0.15, x.size) * step
+        ax.scatter(x + jitter, y, s=6, color="0.6", alpha=0.5, lw=0, label="each set")
+        ax.plot(values, [v["mean"] if v["mean"] is not None else np.nan for v in row["per_value"]], "o-",
+                color="tab:blue", lw=1.5, ms=4, label="mean")
+        ax.plot(values, [v["min"] if v["min"] is not None else np.nan for v in row["per_value"]], "s--",
+                color="tab:red", lw=1.2, ms=3.5, label="minimum")
+        ax.axhline(lowest_top, color="tab:red", lw=0.7, ls=":")
+        ax.set_xlim(values.min() - 0.08 * span - 0.3 * step, values.max() + 0.08 * span + 0.3 * step)
+        rho = row["spearman"]
+        rho_s = "n/a" if rho is None else f"{rho:+.2f}"
+        tied = f" (= {row['tied']})" if row["tied"] else ""
+        ax.set_title(f"{row['label']}{tied}: Spearman {rho_s}\n{row['tendency']}", fontsize=9)
+        ax.set_xlabel(row["label"])
+        ax.set_ylabel("VSDNS")
+    for ax in list(axes.flat)[len(rows):]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def scatter_figure(frame, measures: list[dict], best_point: int, path: Path) -> Path:
+    """Each ground-free measure (x) against the true map score (y); its pick and the best map marked."""
+    n = len(measures)
+    ncols = min(n, 3)
+    nrows = math.ceil(n / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.5 * ncols, 3.7 * nrows), dpi=DPI, squeeze=False)
+    y = frame["map_score"].to_numpy(dtype=float)
+    points = frame["point"].to_numpy()
+    best = np.flatnonzero(points == best_point)
+    for ax, m in zip(axes.flat, measures):
+        x = frame[m["measure"]].to_numpy(dtype=float)
+        ax.scatter(x, y, s=9, color="tab:blue", alpha=0.55, lw=0)
+        pick = np.flatnonzero(points == m["picked_point"])
+        ax.scatter(x[best], y[best], s=90, facecolor="none", edgecolor="tab:green", lw=2, label="truly best map")
+        ax.scatter(x[pick], y[pick], s=110, marker="*", color="tab:red", label="the measure's pick")
+        rho = m["spearman"]
+        better = "higher" if m["higher_is_better"] else "lower"
+        rho_s = "n/a" if rho is None else f"{rho:+.2f}"
+        ax.set_title(f"{m['name']} ({better} is better)\nSpearman {rho_s}, pick #{m['picked_rank']} "
+                     f"of {m['n_scored']}: {m['verdict']}", fontsize=9)
+        ax.set_xlabel(m["measure"])
+        ax.set_ylabel("true map score (higher is better)")
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7, loc="best")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path

@@ -1,0 +1,212 @@
+"""Open a sweep's run directory for reporting: results, resolved config, manifest, truth, maps.
+
+Nothing here draws or writes; :func:`open_run` checks that the directory is a run
+and gathers what the report needs, :class:`MapSource` hands out posterior maps
+(from ``maps.npy`` when the sweep kept them, rebuilt from the logs otherwise).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from ..errors import InputError, SonargridError
+from ..geometry import Grid
+from ..sweep.store import MANIFEST, RESULTS
+
+#: Parameter columns of each model, in model order (as in ``sweep.config.MODELS``).
+MODEL_PARAMETERS = {
+    "proposed": ("p1", "p2", "p3", "p4", "p5"),
+    "standard": ("beta", "tolerance", "max_occupied", "max_range"),
+}
+#: How the report names a parameter (the paper's names).
+PARAMETER_LABELS = {"p1": "P1", "p2": "P2", "p3": "P3", "p4": "P4", "p5": "P5", "beta": "beta",
+                    "tolerance": "tolerance", "max_occupied": "Max_occupied", "max_range": "R"}
+
+
+@dataclass
+class Run:
+    """One run directory, read.
+
+    Attributes
+    ----------
+    dir : Path
+    results : DataFrame
+        One row per finished point (may be empty); metric columns missing from the
+        sweep (no second log, no truth) are absent.
+    config : dict
+        The resolved config (``config.yaml``) as plain data.
+    manifest : dict
+    status : str
+        ``complete``, ``incomplete``, ``interrupted``, ``running`` or ``unknown``.
+    n_points : int
+        Points the sweep was asked for.
+    model : {'proposed', 'standard'}
+    parameters : tuple of str
+        The model's parameter columns present in the results, in model order.
+    grid : Grid or None
+    truth : ndarray or None
+    """
+
+    dir: Path
+    results: pd.DataFrame
+    config: dict
+    manifest: dict
+    status: str
+    n_points: int
+    model: str
+    parameters: tuple[str, ...]
+    grid: Grid | None
+    truth: np.ndarray | None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return self.status == "complete" and len(self.results) == self.n_points
+
+    @property
+    def ok(self) -> pd.DataFrame:
+        """The rows whose point was evaluated without error."""
+        if "error" not in self.results:
+            return self.results
+        return self.results[self.results["error"].isna()]
+
+    @property
+    def free_parameters(self) -> tuple[str, ...]:
+        """Parameters that take more than one value in the results."""
+        return tuple(p for p in self.parameters if self.results[p].nunique(dropna=True) > 1)
+
+    @property
+    def tied_parameters(self) -> dict[str, str]:
+        params = self.config.get("parameters") or {}
+        return {k: v for k, v in params.items() if isinstance(v, str)}
+
+
+def _read_results(run_dir: Path) -> pd.DataFrame:
+    path = run_dir / RESULTS
+    if path.exists():
+        try:
+            return pd.read_parquet(path)
+        except Exception as exc:  # a torn or foreign file: say which
+            raise InputError(path, f"unreadable results: {type(exc).__name__}: {exc}") from None
+    chunks = sorted((run_dir / "chunks").glob("chunk-*.parquet"))
+    parts = [pd.read_parquet(c) for c in chunks]
+    parts = [p for p in parts if len(p)]
+    if not parts:
+        return pd.DataFrame({"point": pd.Series([], dtype=np.int64)})
+    frame = pd.concat(parts, ignore_index=True)
+    return frame.drop_duplicates("point").sort_values("point").reset_index(drop=True)
+
+
+def open_run(run_dir: str | Path) -> Run:
+    """Read a run directory made by ``sonargrid sweep``.
+
+    Raises
+    ------
+    InputError
+        When the directory does not exist or is not a run (no manifest, config or results).
+    """
+    run_dir = Path(run_dir)
+    if not run_dir.exists():
+        raise InputError(run_dir, "no such run directory (make one with `sonargrid sweep CONFIG --out DIR`)")
+    if not run_dir.is_dir():
+        raise InputError(run_dir, "is a file, not a run directory")
+    manifest_path, config_path = run_dir / MANIFEST, run_dir / "config.yaml"
+    if not manifest_path.exists() or not config_path.exists():
+        missing = MANIFEST if not manifest_path.exists() else "config.yaml"
+        raise InputError(run_dir, f"not a sonargrid run directory (no {missing}); "
+                         "make one with `sonargrid sweep CONFIG --out DIR`")
+    try:
+        manifest = json.loads(manifest_path.read_text())
+    except (OSError, ValueError) as exc:
+        raise InputError(manifest_path, f"unreadable manifest: {exc}") from None
+    try:
+        config = yaml.safe_load(config_path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise InputError(config_path, f"unreadable config: {exc}") from None
+    if not isinstance(manifest, dict) or not isinstance(config, dict):
+        raise InputError(run_dir, "not a sonargrid run directory (manifest or config is not a mapping)")
+    results = _read_results(run_dir)
+    model = str(config.get("model", "proposed"))
+    if model not in MODEL_PARAMETERS:
+        raise InputError(config_path, f"unknown model {model!r}")
+    parameters = tuple(p for p in MODEL_PARAMETERS[model] if p in results.columns)
+    n_points = int(manifest.get("n_points", len(results)))
+    status = str(manifest.get("status", "unknown"))
+    grid = None
+    g = config.get("grid") or {}
+    if g.get("size") and g.get("origin"):
+        grid = Grid(float(g["resolution"]), int(g["size"][0]), int(g["size"][1]),
+                    float(g["origin"][0]), float(g["origin"][1]))
+    truth = None
+    if (run_dir / "truth.npy").exists():
+        truth = np.load(run_dir / "truth.npy")
+    return Run(run_dir, results, config, manifest, status, n_points, model, parameters, grid, truth)
+
+
+class MapSource:
+    """Posterior maps of a run: from ``maps.npy`` when kept, else rebuilt from the logs.
+
+    Rebuilding prepares the sweep's inputs once (logs, grid, geometry tables), on
+    first need. Maps are cached by parameter set.
+    """
+
+    def __init__(self, run: Run):
+        self.run = run
+        self._stack = None
+        path = run.dir / "maps.npy"
+        if path.exists():
+            try:
+                self._stack = np.load(path, mmap_mode="r")
+            except (OSError, ValueError):
+                run.notes.append("maps.npy is unreadable; maps were rebuilt from the logs")
+        self._inputs = None
+        self._config = None
+        self._cache: dict[tuple, np.ndarray] = {}
+        self.rebuilt = 0
+
+    def config(self):
+        if self._config is None:
+            from ..sweep.config import load_config
+
+            self._config = load_config(self.run.dir / "config.yaml")
+        return self._config
+
+    def inputs(self):
+        """The sweep's prepared inputs (logs, grid, tables, truth), built on first call."""
+        if self._inputs is None:
+            from ..sweep.prepare import prepare
+
+            self._inputs = prepare(self.config())
+        return self._inputs
+
+    def grid(self) -> Grid:
+        return self.run.grid if self.run.grid is not None else self.inputs().grid
+
+    def for_point(self, point: int) -> np.ndarray:
+        """The map of sweep point ``point`` (its ``point`` column value)."""
+        if self._stack is not None and 0 <= point < self._stack.shape[0]:
+            m = np.asarray(self._stack[point], dtype=np.float64)
+            if np.isfinite(m).all():
+                return m
+        row = self.run.results.loc[self.run.results["point"] == point]
+        if row.empty:
+            raise SonargridError(f"point {point} is not in the results")
+        return self.for_params({p: float(row.iloc[0][p]) for p in self.run.parameters})
+
+    def for_params(self, params: dict) -> np.ndarray:
+        """The map of any parameter set the sweep's tables serve (e.g. Table 1's mean set)."""
+        key = tuple(sorted((k, round(float(v), 12)) for k, v in params.items()))
+        if key not in self._cache:
+            from ..maps import build_map
+            from ..models import make_model
+
+            model = make_model(self.run.model, **params)
+            self._cache[key] = build_map(self.inputs().tables["a"], model).posterior()
+            self.rebuilt += 1
+        return self._cache[key]

@@ -1,0 +1,210 @@
+"""``sonargrid report``: sections, figures, numbers equal to our own from results.parquet,
+incomplete runs, non-runs, the standard model, and the page in a real browser."""
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+from scipy import stats
+
+from sonargrid_cli.cli import main
+from sonargrid_cli.errors import InputError
+from sonargrid_cli.report import build_report, open_run
+from sonargrid_cli.report.tables import vsdns_tables
+from sonargrid_cli.sweep import load_config, run_sweep
+
+from .synthetic import ROOM_WORLD, room_log
+
+PARAMS = ["p1", "p2", "p3", "p4", "p5"]
+SECTIONS = ["1. The sensor models", "2. Standard against proposed (Figure 6)",
+            "3. VSDNS over the sweep (Figures 7 and 8, Tables 1 and 2)",
+            "4. The derivative and two-run measures (Figures 9 and 10)",
+            "5. Against the true map: which measure finds good maps?", "6. Run facts"]
+FIGURES = ["fig2_standard_model", "fig3_standard_axis", "fig5_proposed_model", "proposed_profiles",
+           "fig6_standard_vs_proposed", "fig7_vsdns_histogram", "fig8_vsdns_choices", "vsdns_tendencies",
+           "fig9_derivative_best", "fig10_agreement_best", "truth_best_and_picks", "truth_scatter"]
+MEASURES = {"vsdns": False, "noise_mean": False, "agreement": True, "entropy": False, "half_agreement": True}
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def make_config(directory: Path, model="proposed", parameters=None, steps=60) -> Path:
+    room_log(directory / "a.sonarlog", steps, seed=1)
+    room_log(directory / "b.sonarlog", steps, seed=2)
+    (directory / "room.yaml").write_text(ROOM_WORLD)
+    parameters = parameters or """  p4: [0.95, 0.98]
+  p1: "1 - p4"
+  p2: [0.05, 0.2]
+  p3: [0.25, 1.5]
+  p5: [6, 15, 40]
+"""
+    path = directory / "sweep.yaml"
+    path.write_text(f"""name: t
+logs: {{a: a.sonarlog, b: b.sonarlog}}
+grid: {{resolution: 0.1}}
+model: {model}
+parameters:
+{parameters}truth: room.yaml
+jobs: 2
+""")
+    return path
+
+
+@pytest.fixture(scope="module")
+def reported(tmp_path_factory):
+    """A finished 24-point sweep (maps not saved: the report rebuilds them) and its report via the CLI."""
+    d = tmp_path_factory.mktemp("report")
+    run_sweep(load_config(make_config(d)), d / "run", progress=False)
+    result = CliRunner().invoke(main, ["report", str(d / "run")])
+    assert result.exit_code == 0, result.output
+    out = d / "run" / "report"
+    return d, out, json.loads((out / "summary.json").read_text()), pd.read_parquet(d / "run" / "results.parquet")
+
+
+def lowest_bin_mean(frame, bins=14):
+    v = frame["vsdns"].to_numpy(dtype=float)
+    finite = np.isfinite(v)
+    counts, edges = np.histogram(v[finite], bins=bins)
+    low = finite & (v < edges[1])
+    return counts, {p: frame.loc[low, p].mean() for p in PARAMS}, frame.loc[low, "point"].tolist()
+
+
+def check_numbers(summary, frame):
+    """summary.json's table numbers equal those computed here from results.parquet."""
+    counts, optimum, low_points = lowest_bin_mean(frame)
+    assert [b["count"] for b in summary["vsdns"]["histogram"]] == counts.tolist()
+    v = frame["vsdns"].to_numpy(dtype=float)
+    i_min = int(np.nanargmin(v))
+    i_mean = int(np.nanargmin(np.abs(v - np.nanmean(v))))
+    table1 = {r["parameter"]: r for r in summary["vsdns"]["table1"]}
+    assert list(table1) == PARAMS
+    for p in PARAMS:
+        assert table1[p]["histogram"] == pytest.approx(optimum[p], rel=1e-12)
+        assert table1[p]["minimum"] == pytest.approx(frame[p].iloc[i_min])
+        assert table1[p]["mean"] == pytest.approx(frame[p].iloc[i_mean])
+        assert table1[p]["min"] == pytest.approx(frame[p].min()) and table1[p]["max"] == pytest.approx(frame[p].max())
+    assert sorted(r["point"] for r in summary["vsdns"]["table2"]) == sorted(low_points)
+    assert summary["vsdns"]["choices"]["minimum"]["vsdns"] == pytest.approx(v[i_min])
+    scores = frame["map_score"].to_numpy(dtype=float)
+    rows = {r["measure"]: r for r in summary["truth"]["measures"]}
+    assert set(rows) == set(MEASURES)
+    for column, higher in MEASURES.items():
+        m = frame[column].to_numpy(dtype=float)
+        keep = np.isfinite(m) & np.isfinite(scores)
+        rho = stats.spearmanr(m[keep], scores[keep]).statistic
+        assert rows[column]["spearman"] == pytest.approx(rho, abs=1e-12)
+        pick = int(np.nanargmax(m) if higher else np.nanargmin(m))
+        assert rows[column]["picked_point"] == int(frame["point"].iloc[pick])
+        assert rows[column]["regret"] == pytest.approx(np.nanmax(scores) - scores[pick])
+    assert summary["truth"]["best"]["point"] == int(frame["point"].iloc[int(np.nanargmax(scores))])
+
+
+def test_every_section_and_figure(reported):
+    _, out, summary, _ = reported
+    html = (out / "index.html").read_text()
+    for heading in SECTIONS:
+        assert f"<h2>{heading}</h2>" in html
+        assert f"## {heading}" in (out / "summary.md").read_text()
+    for name in FIGURES:
+        path = out / "figures" / f"{name}.png"
+        assert path.exists(), name
+        assert path.read_bytes()[:8] == PNG_MAGIC
+        assert f"figures/{name}.png" in summary["figures"]
+    assert html.count('<img src="data:image/png;base64,') == len(FIGURES) == len(summary["figures"])
+    assert "src=\"http" not in html and "href=\"http" not in html  # readable offline
+    assert "Verdict:" in html and summary["truth"]["verdict"] in html
+
+
+def test_summary_numbers_equal_our_own(reported):
+    _, _, summary, frame = reported
+    check_numbers(summary, frame)
+    assert summary["run"]["complete"] is True and summary["run"]["done"] == 24
+    assert summary["facts"]["maps_saved"] is False and summary["facts"]["maps_rebuilt"] >= 4
+    assert summary["figure6"]["standard"]["params"]["beta"] == 15.0
+
+
+def test_verdict_follows_the_numbers(reported):
+    _, _, summary, _ = reported
+    from sonargrid_cli.report.truth_analysis import judge
+
+    for row in summary["truth"]["measures"]:
+        assert row["verdict"] == judge(row)
+        assert row["name"] in summary["truth"]["verdict"]
+
+
+def test_incomplete_run_with_a_failed_point(reported, tmp_path):
+    """Fewer points than asked, one failed (NaN measures): a prominent warning, numbers over what exists."""
+    d, _, _, frame = reported
+    run = tmp_path / "run"
+    shutil.copytree(d / "run", run, ignore=shutil.ignore_patterns("report", "chunks", "tables"))
+    part = frame.iloc[:15].copy()
+    part.loc[3, ["vsdns", "noise_mean", "map_score", "agreement", "entropy", "half_agreement"]] = np.nan
+    part.loc[3, "error"] = "RuntimeError: boom"
+    part.to_parquet(run / "results.parquet", index=False)
+    manifest = json.loads((run / "manifest.json").read_text())
+    manifest.update(status="interrupted", done=15)
+    (run / "manifest.json").write_text(json.dumps(manifest))
+    outcome = build_report(run, tmp_path / "rep")
+    assert not outcome.complete and outcome.status == "interrupted"
+    html = (tmp_path / "rep" / "index.html").read_text()
+    assert "This run is INTERRUPTED: 15 of 24 points have results" in html
+    assert "1 of 15 points failed" in html
+    assert outcome.summary["run"]["done"] == 15 and outcome.summary["vsdns"]["n_missing"] == 1
+    check_numbers(outcome.summary, part)
+    result = CliRunner().invoke(main, ["report", str(run), "--out", str(tmp_path / "rep2")])
+    assert result.exit_code == 0 and "warning: the run is interrupted" in result.stderr
+
+
+@pytest.mark.parametrize("make", ["missing", "empty", "file"])
+def test_not_a_run_is_one_clear_line(tmp_path, make):
+    target = tmp_path / "x"
+    if make == "empty":
+        target.mkdir()
+    elif make == "file":
+        target.write_text("hello")
+    result = CliRunner().invoke(main, ["report", str(target)])
+    assert result.exit_code == 1
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"Error: {target}: ")
+    assert "Traceback" not in result.output
+    with pytest.raises(InputError):
+        open_run(target)
+
+
+def test_standard_model_optimum_is_over_its_own_parameters(tmp_path):
+    params = "  beta: [10, 20]\n  tolerance: [0.5, 1.0]\n  max_occupied: 0.98\n"
+    run_sweep(load_config(make_config(tmp_path, "standard", params, steps=30)), tmp_path / "run", progress=False)
+    run = open_run(tmp_path / "run")
+    tables = vsdns_tables(run, 14)
+    assert [r["parameter"] for r in tables["table1"]] == ["beta", "tolerance", "max_occupied", "max_range"]
+    frame = run.results
+    i_min = int(np.nanargmin(frame["vsdns"]))
+    assert tables["choices"]["minimum"]["params"]["beta"] == frame["beta"].iloc[i_min]
+    assert run.free_parameters == ("beta", "tolerance")
+
+
+def _chromium():
+    for name in ("chromium", "chromium-browser"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None
+
+
+def test_page_opens_in_headless_chromium_with_every_image(reported, tmp_path):
+    browser = _chromium()
+    if browser is None:
+        pytest.skip("chromium is not installed (Debian: apt-get install chromium); browser check skipped")
+    _, out, summary, _ = reported
+    cmd = [browser, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+           "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={tmp_path}",
+           "--virtual-time-budget=5000", "--dump-dom", (out / "index.html").as_uri()]
+    dom = subprocess.run(cmd, capture_output=True, text=True, timeout=90).stdout
+    match = re.search(r'data-images-ok="(\d+)/(\d+)"', dom)
+    assert match, "the page's load script did not run"
+    assert match.group(1) == match.group(2) == str(len(summary["figures"]))

@@ -1,0 +1,74 @@
+"""``sonargrid record``: record a sonar log from an AmigoBot over its serial link."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from .common import one_line_errors
+
+
+@click.command("record")
+@click.option("--port", default=None, metavar="PORT",
+              help="Serial port or pyserial URL: /dev/ttyUSB0, COM3, /dev/pts/N, socket://HOST:8101, loop://.")
+@click.option("--baud", type=click.Choice(["9600", "19200", "38400", "57600", "115200"]), default="9600",
+              show_default=True, help="Serial speed (ignored by socket:// ports).")
+@click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="The .sonarlog to write.")
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="Seconds to record (default: until the drive ends, or Ctrl-C).")
+@click.option("--drive", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Drive the robot with this pattern (e.g. configs/drives/uturn.yaml); "
+                   "without it record only listens.")
+@click.option("--raw", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Also keep a timestamped capture of every byte received and sent.")
+@click.option("--replay", "replay_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Decode a --raw capture offline instead of recording.")
+@click.option("--append", is_flag=True, help="Continue an existing log.")
+@click.option("--force", is_flag=True, help="Overwrite an existing log.")
+@one_line_errors
+def record(port, baud, out, duration, drive, raw, replay_path, append, force):
+    """Record sonar readings and odometry poses from an ARCOS robot into a sonarlog.
+
+    Connects as ARIA does (sync, OPEN, SONAR 1, and ENABLE 1 when driving), keeps
+    the link alive, writes one row per new sonar reading with the odometry pose of
+    its SIP, and reconnects after 2 s without a packet. Ctrl-C or SIGTERM stops
+    the robot (STOP, ENABLE 0, CLOSE) and closes the log cleanly.
+
+    \b
+    Examples:
+      sonargrid record --port /dev/ttyUSB0 --out run1.sonarlog --drive configs/drives/uturn.yaml
+      sonargrid record --port socket://localhost:8101 --out sim.sonarlog --duration 60
+      sonargrid record --replay run1.raw --out run1-again.sonarlog
+    """
+    from ..record import Recorder, StatusLine, replay
+
+    if append and force:
+        raise click.UsageError("--append and --force exclude each other")
+    if replay_path is not None:
+        if port or drive or raw or duration:
+            raise click.UsageError("--replay decodes a capture: it takes only --out, --append or --force")
+        if out.exists() and out.stat().st_size > 0 and not (append or force):
+            raise click.ClickException(f"{out} exists (use --force to overwrite it or --append to continue it)")
+        counts = replay(replay_path, out, append=append)
+        click.echo(f"replayed {replay_path}: {counts['rows']} readings from {counts['sips']} SIPs, "
+                   f"{counts['bad_packets']} bad packets -> {out}", err=True)
+        return
+    if port is None:
+        raise click.UsageError("give --port PORT (or --replay RAW)")
+    drive_obj = None
+    if drive is not None:
+        from ..sim.drive import load_drive
+
+        drive_obj = load_drive(drive)
+    status = StatusLine(sys.stderr)
+    recorder = Recorder(port, out, baud=int(baud), duration=duration, drive=drive_obj, raw=raw,
+                        append=append, force=force, status=status)
+    summary = recorder.run()
+    click.echo(f"record: {summary.rows} readings from {summary.sips} SIPs of {summary.robot or 'the robot'}, "
+               f"{summary.bad_packets} bad packets, {summary.reconnects} reconnects, "
+               f"{summary.elapsed_s:.1f} s ({summary.stopped_by}) -> {out}", err=True)
+    if summary.safety_stop:
+        click.echo(f"record: the drive was stopped early: {summary.safety_stop}", err=True)

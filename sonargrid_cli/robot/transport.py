@@ -1,0 +1,296 @@
+"""Where the virtual robot's bytes go: a pseudo-terminal or a TCP listener, and the loop.
+
+The loop (:func:`serve`) owns all I/O: it waits on the endpoint, feeds what arrives
+to the :class:`~.server.VirtualAmigo`, lets robot time follow the clock, passes each
+outgoing packet through the :class:`~.faults.FaultInjector` and reports every packet
+that went out intact (for the truth log).
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import select
+import socket
+import time
+import tty
+
+from ..errors import SonargridError
+from .faults import INTACT, FaultInjector
+
+__all__ = ["PtyEndpoint", "TcpEndpoint", "serve", "parse_hostport"]
+
+
+def parse_hostport(text: str, default_port: int = 8101) -> tuple[str, int]:
+    """``HOST:PORT``, ``HOST`` or ``:PORT`` -> (host, port)."""
+    host, sep, port = text.rpartition(":")
+    if not sep:
+        host, port = text, str(default_port)
+    host = host or "127.0.0.1"
+    try:
+        port_n = int(port)
+    except ValueError:
+        raise SonargridError(f"--tcp: {port!r} is not a port number") from None
+    if not 0 <= port_n <= 65535:
+        raise SonargridError(f"--tcp: port {port_n} is out of range")
+    return host, port_n
+
+
+class PtyEndpoint:
+    """A pseudo-terminal in raw mode; clients open :attr:`path` like a serial port.
+
+    The endpoint keeps the slave side open itself, so a client that closes and
+    reopens the port (as serial clients do when they reconnect) never leaves the
+    master side hung up. Writes never block: bytes the pty cannot take are dropped,
+    as bytes sent to an unplugged cable are.
+    """
+
+    kind = "pty"
+
+    def __init__(self):
+        self.master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        tty.setraw(self.master)
+        os.set_blocking(self.master, False)
+        self.path = os.ttyname(self._slave)
+
+    @property
+    def address(self) -> str:
+        return self.path
+
+    def wait(self, timeout: float) -> None:
+        select.select([self.master], [], [], max(0.0, timeout))
+
+    def poll_connection(self) -> str | None:
+        return None  # a pty has no connection events
+
+    def read(self) -> bytes:
+        try:
+            return os.read(self.master, 4096)
+        except BlockingIOError:
+            return b""
+        except OSError as exc:
+            if exc.errno == errno.EIO:
+                return b""
+            raise
+
+    def write(self, data: bytes) -> bool:
+        try:
+            return os.write(self.master, data) == len(data)
+        except (BlockingIOError, OSError):
+            return False
+
+    def hang_up(self) -> None:
+        """Nothing to hang up on a pty: silence is enough."""
+
+    def pause(self, until: float) -> None:
+        pass
+
+    def close(self) -> None:
+        for fd in (self.master, self._slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+
+class TcpEndpoint:
+    """A TCP listener that serves one client at a time, as MobileSim does.
+
+    Parameters
+    ----------
+    host, port : str, int
+        Where to listen; port 0 picks a free port (see :attr:`address`).
+    """
+
+    kind = "tcp"
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8101):
+        self.host = host
+        self.listener = None
+        self.client: socket.socket | None = None
+        self._events: list[str] = []
+        self._paused_until = None
+        self._listen(port)
+        self.port = self.listener.getsockname()[1]
+
+    def _listen(self, port: int) -> None:
+        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind((self.host, port))
+        except OSError as exc:
+            s.close()
+            raise SonargridError(f"cannot listen on {self.host}:{port}: {exc.strerror}") from None
+        s.listen(1)
+        s.setblocking(False)
+        self.listener = s
+
+    @property
+    def address(self) -> str:
+        return f"{self.host}:{self.port}"
+
+    def wait(self, timeout: float) -> None:
+        fds = [s for s in (self.listener, self.client) if s is not None]
+        if fds:
+            select.select(fds, [], [], max(0.0, timeout))
+        else:
+            time.sleep(max(0.0, timeout))
+
+    def poll_connection(self) -> str | None:
+        """"connected", "disconnected" or None, after accepting or losing a client."""
+        if self._events:
+            return self._events.pop(0)
+        if self._paused_until is not None and time.monotonic() >= self._paused_until:
+            self._paused_until = None
+            self._listen(self.port)
+        if self.listener is not None:
+            try:
+                conn, _ = self.listener.accept()
+            except (BlockingIOError, OSError):
+                conn = None
+            if conn is not None:
+                if self.client is not None and not self._client_alive():
+                    self._drop()
+                    self._events.append("connected")
+                    self.client = self._setup(conn)
+                    return "disconnected"
+                if self.client is not None:
+                    conn.close()  # one client at a time
+                else:
+                    self.client = self._setup(conn)
+                    return "connected"
+        return None
+
+    @staticmethod
+    def _setup(conn):
+        conn.setblocking(False)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        return conn
+
+    def _client_alive(self) -> bool:
+        """False when the current client has hung up (its EOF not read yet)."""
+        try:
+            return self.client.recv(1, socket.MSG_PEEK) != b""
+        except BlockingIOError:
+            return True
+        except OSError:
+            return False
+
+    def read(self) -> bytes:
+        if self.client is None:
+            return b""
+        try:
+            data = self.client.recv(4096)
+        except BlockingIOError:
+            return b""
+        except OSError:
+            data = b""
+        if not data:
+            self._drop()
+            self._events.append("disconnected")
+        return data
+
+    def write(self, data: bytes) -> bool:
+        if self.client is None:
+            return False
+        try:
+            self.client.sendall(data)
+            return True
+        except OSError:
+            self._drop()
+            self._events.append("disconnected")
+            return False
+
+    def _drop(self) -> None:
+        if self.client is not None:
+            try:
+                self.client.close()
+            except OSError:
+                pass
+            self.client = None
+
+    def hang_up(self) -> None:
+        """Close the client's connection (the disconnect fault)."""
+        if self.client is not None:
+            self._drop()
+            self._events.append("disconnected")
+
+    def pause(self, seconds: float) -> None:
+        """Stop listening for ``seconds``: clients are refused, as when the robot is away."""
+        if self.listener is not None:
+            self.listener.close()
+            self.listener = None
+        self._paused_until = time.monotonic() + seconds
+
+    def close(self) -> None:
+        self._drop()
+        if self.listener is not None:
+            self.listener.close()
+            self.listener = None
+
+
+def serve(robot, endpoint, injector: FaultInjector, *, on_sent=None, should_stop=lambda: False,
+          clock=time.monotonic, on_event=None, max_time_s: float | None = None) -> None:
+    """Run ``robot`` on ``endpoint`` in real time until ``should_stop()``.
+
+    Parameters
+    ----------
+    robot : VirtualAmigo
+    endpoint : PtyEndpoint or TcpEndpoint
+    injector : FaultInjector
+    on_sent : callable(Outgoing, now), optional
+        Called for every packet that went out intact.
+    should_stop : callable() -> bool
+    on_event : callable(str), optional
+        Told about connections, OPEN/CLOSE and faults (for a status line).
+    max_time_s : float, optional
+        Stop after this much robot time.
+    """
+    t0 = clock()
+    opens = robot.opens
+    state = robot.state
+    silent = False
+    tell = on_event or (lambda message: None)
+    while not should_stop():
+        now = clock() - t0
+        if max_time_s is not None and now >= max_time_s:
+            break
+        endpoint.wait(min(0.01, max(0.0, robot.next_event_s - now)))
+        now = clock() - t0
+        event = endpoint.poll_connection()
+        while event is not None:
+            if event == "connected":
+                robot.connection_made(now)
+                tell("client connected")
+            else:
+                robot.connection_lost(now)
+                tell("client disconnected")
+            event = endpoint.poll_connection()
+        out = robot.advance(now)
+        data = endpoint.read()
+        if injector.silent(now):
+            if not silent:
+                silent = True
+                tell(f"fault: link silent for {injector.spec.silence:g} s")
+                if endpoint.kind == "tcp":
+                    endpoint.hang_up()
+                    endpoint.pause(injector.spec.silence)
+            data = b""  # unplugged: nothing gets through either way
+        elif silent:
+            silent = False
+            tell("fault: link back")
+        if data:
+            out.extend(robot.data_received(data, now))
+        if robot.opens != opens:
+            opens = robot.opens
+            injector.link_opened(now)
+        if robot.state != state:
+            state = robot.state
+            tell(f"robot {state}")
+        for packet in out:
+            wire, kind = injector.apply(packet.data, now)
+            if wire is None:
+                continue
+            if endpoint.write(wire) and kind == INTACT and on_sent is not None:
+                on_sent(packet, now)

@@ -31,7 +31,11 @@ from tests.reference import proposed_p, reference_map_vectorised_cone  # noqa: E
 
 
 class TreeMemory:
-    """Samples the resident memory of this process and all its descendants (the workers)."""
+    """Samples the memory of this process and all its descendants (the workers).
+
+    PSS (proportional set size): pages the workers share, such as the memory-mapped
+    tables, count once in the total, not once per process.
+    """
 
     def __init__(self, interval_s: float = 0.1):
         import psutil
@@ -49,7 +53,7 @@ class TreeMemory:
             total = 0
             for proc in [self._process, *self._process.children(recursive=True)]:
                 try:
-                    total += proc.memory_info().rss
+                    total += proc.memory_full_info().pss
                 except psutil.Error:
                     pass
             self.peak_mib = max(self.peak_mib, total / 2**20)
@@ -109,13 +113,14 @@ def main() -> None:
     print(f"reference (per reading: numpy cone, Python eq. 6 per cell), Figure 6 set: {slow:.2f} s per map; "
           f"fast path {fast * 1e3:.1f} ms: {slow / fast:.0f}x")
 
+    del inputs, table, rd  # the sweeps below prepare their own
     if not args.skip_full:
         for jobs in (1, 2):
             with tempfile.TemporaryDirectory() as tmp, TreeMemory() as memory:
                 outcome = run_sweep(config, Path(tmp) / "run", jobs=jobs, backend="loky", progress=False)
             print(f"full sweep, {jobs} worker(s): {outcome.n_done} points ({2 * outcome.n_done} maps + "
                   f"measures) in {outcome.wall_s:.1f} s wall, {outcome.n_failed} failed; "
-                  f"peak memory {memory.peak_mib:.0f} MiB (this process and its workers)")
+                  f"peak memory {memory.peak_mib:.0f} MiB (PSS of this process and its workers)")
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ from numba import njit
 from .models.evaluate import N_COEFFICIENTS, cell_value, reading_coefficients
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _cell_window(c, reach, n):
     """First and one-past-last cell index whose centre lies within ``reach`` of ``c`` (cell units)."""
     lo = int(math.ceil(c - reach - 0.5))
@@ -21,7 +21,7 @@ def _cell_window(c, reach, n):
     return max(lo, 0), min(hi, n)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _cone_cells(cx, cy, heading, reach, cone_deg, nx, ny, cell, r, alpha, start):
     """Visit the cells whose centres lie within ``reach`` and ``cone_deg`` of a sensor.
 
@@ -52,7 +52,7 @@ def _cone_cells(cx, cy, heading, reach, cone_deg, nx, ny, cell, r, alpha, start)
     return n
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def build_cone_table(cx, cy, heading, reach, cone_deg, nx, ny):
     """Rows (cell, r, alpha) of every reading's cone, rows of each reading sorted by alpha.
 
@@ -88,7 +88,7 @@ ODDS_FOLD_LOW = 1e-150
 
 @njit(cache=True)
 def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free,
-                   logodds, count, total, total_sq):
+                   logodds, moments, count, total, total_sq):
     """Add every reading's evidence to the per-cell sums, for one parameter set.
 
     ``logodds`` has one row per part: reading k adds to row ``k % parts`` the
@@ -96,7 +96,7 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
     gives -inf), so one pass gives the whole log's map (the rows' sum) and the maps
     of its interleaved parts (even and odd readings for two). ``count``, ``total``
     and ``total_sq`` get the number, sum and sum of squares of (P(s|O) - 0.5) of the
-    values other than 0.5, for VSDNS.
+    values other than 0.5, for VSDNS, when ``moments`` is true.
     """
     parts = logodds.shape[0]
     odds = np.ones(logodds.shape)
@@ -122,10 +122,11 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
                 logodds[part, c] += math.log(o)
                 o = 1.0
             odds[part, c] = o
-            d = p - 0.5
-            count[c] += 1
-            total[c] += d
-            total_sq[c] += d * d
+            if moments:
+                d = p - 0.5
+                count[c] += 1
+                total[c] += d
+                total_sq[c] += d * d
     for part in range(parts):
         for c in range(logodds.shape[1]):
             if odds[part, c] != 1.0:

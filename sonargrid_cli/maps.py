@@ -39,10 +39,11 @@ class EvidenceMap:
         return posterior(self.part_logodds[part], prior, clamp).reshape(self.grid.shape)
 
 
-def build_map(table: GeometryTable, model, parts: int = 1) -> EvidenceMap:
+def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True) -> EvidenceMap:
     """Fuse every reading of the table under ``model`` (a ``models`` instance).
 
-    With ``parts = 2`` the same pass also keeps the even and the odd readings' maps apart.
+    With ``parts = 2`` the same pass also keeps the even and the odd readings' maps
+    apart. ``moments=False`` skips the VSDNS sums (left zero) where they are not needed.
     """
     if parts < 1:
         raise ValueError(f"parts must be >= 1 (got {parts})")
@@ -54,5 +55,5 @@ def build_map(table: GeometryTable, model, parts: int = 1) -> EvidenceMap:
     total_sq = np.zeros(n)
     accumulate_map(model.code, model.params(), float(model.cone_deg), float(model.region1_halfwidth),
                    table.offsets, table.cell, table.r, table.alpha, table.s, table.free,
-                   logodds, count, total, total_sq)
+                   logodds, moments, count, total, total_sq)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)

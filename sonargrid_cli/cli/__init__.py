@@ -1,16 +1,44 @@
-"""The ``sonargrid`` command: a thin click layer over the library."""
+"""The ``sonargrid`` command: a thin click layer over the library.
+
+Subcommands are imported only when used (click's lazy-loading pattern), so
+``sonargrid map`` does not pay for the simulator's or the report's imports.
+"""
 
 from __future__ import annotations
 
 import os
+from importlib import import_module
 
 import click
 
 from .. import __version__
 
+# command name -> (module in this package, click object in it); in the order of the data flow
+COMMANDS = {
+    "simulate": ("simulate_cmd", "simulate"),
+    "record": ("record_cmd", "record"),
+    "sim-robot": ("sim_robot_cmd", "sim_robot"),
+    "import": ("import_cmd", "import_group"),
+    "map": ("map_cmd", "map_command"),
+    "sweep": ("sweep_cmd", "sweep"),
+    "report": ("report_cmd", "report"),
+}
+
 
 class _Group(click.Group):
-    """Turns an unexpected error (a bug) into one line; SONARGRID_DEBUG=1 shows the traceback."""
+    """Loads subcommands lazily, and turns an unexpected error (a bug) into one line.
+
+    ``SONARGRID_DEBUG=1`` shows the traceback instead.
+    """
+
+    def list_commands(self, ctx):
+        return list(COMMANDS)
+
+    def get_command(self, ctx, name):
+        if name not in COMMANDS:
+            return None
+        module_name, attribute = COMMANDS[name]
+        return getattr(import_module(f".{module_name}", __name__), attribute)
 
     def invoke(self, ctx):
         try:
@@ -30,29 +58,3 @@ class _Group(click.Group):
 def main() -> None:
     """Sonar occupancy-grid experiments: simulate or record sonar logs, build
     evidence-grid maps, sweep sensor-model parameters and judge the maps."""
-
-
-def _register() -> None:
-    from importlib import import_module
-
-    for module_name, command_name in COMMANDS:
-        try:
-            module = import_module(f".{module_name}", __name__)
-        except ModuleNotFoundError as exc:  # a command still being built
-            if exc.name != f"{__name__}.{module_name}":
-                raise
-            continue
-        main.add_command(getattr(module, command_name))
-
-
-COMMANDS = [
-    ("simulate_cmd", "simulate"),
-    ("map_cmd", "map_command"),
-    ("sweep_cmd", "sweep"),
-    ("report_cmd", "report"),
-    ("record_cmd", "record"),
-    ("sim_robot_cmd", "sim_robot"),
-    ("import_cmd", "import_group"),
-]
-
-_register()

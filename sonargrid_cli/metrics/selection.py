@@ -13,7 +13,6 @@ from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from ._validate import MetricInputError, as_float_array, check_int
 
@@ -164,6 +163,8 @@ def spearman(a, b) -> float:
     x, y = x[keep], y[keep]
     if x.size < 2:
         return float("nan")
+    from scipy import stats  # slow to import; sweep workers never rank
+
     rx = stats.rankdata(x)
     ry = stats.rankdata(y)
     dx = rx - rx.mean()

@@ -14,7 +14,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
 from .drive import VelocityCommand
 
@@ -89,6 +88,8 @@ def simulate_motion(
     v = np.array([c.v_mm_s for c in commands])[which] * 1e-3
     moving = v != 0
     a = math.exp(-noise.step_s / noise.tracking_tau_s)
+    from scipy.signal import lfilter  # scipy.signal is slow to import: only here
+
     wander = lfilter([math.sqrt(1 - a * a) * noise.tracking_sigma_mm_s * 1e-3], [1, -a],
                      rng.standard_normal(n))
     v = np.where(moving, v + wander, 0.0)

@@ -84,7 +84,7 @@ def evaluate_point(tables: dict[str, GeometryTable], model_name: str, params: di
         "sampled_cells": int(np.count_nonzero(evidence.count)),
     }
     if "b" in tables:
-        post_b = build_map(tables["b"], model).posterior()
+        post_b = build_map(tables["b"], model, moments=False).posterior()
         agree = map_agreement(post_a, post_b, threshold)
         row.update(agree_positive=agree.positive, agree_negative=agree.negative, agreement=agree.agreement,
                    agree_only_a=agree.only_a, agree_only_b=agree.only_b,

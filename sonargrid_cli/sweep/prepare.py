@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -73,11 +74,14 @@ def prepare(config: SweepConfig, table_dir: Path | None = None) -> SweepInputs:
     grid = sweep_grid(config, logs)
     points, max_range_cells = complete_points(config, logs, grid)
     cone, region1 = table_extent(config, points)
-    tables = {}
-    for key, log in logs.items():
-        table = build_table(sensor_readings(log), grid, cone, region1, config.max_range_policy)
+
+    def table_for(key: str) -> GeometryTable:
+        table = build_table(sensor_readings(logs[key]), grid, cone, region1, config.max_range_policy)
         if table_dir is not None:
             table.save(Path(table_dir) / key)
-        tables[key] = table
+        return table
+
+    with ThreadPoolExecutor(max_workers=len(logs)) as pool:  # the kernel releases the GIL
+        tables = dict(zip(logs, pool.map(table_for, logs)))
     truth = None if config.truth is None else truth_on_grid(config.truth, logs["a"].header, grid)
     return SweepInputs(logs, grid, tables, truth, points, max_range_cells)

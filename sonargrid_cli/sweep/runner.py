@@ -122,7 +122,7 @@ def run_sweep(config: SweepConfig, out_dir: str | Path | None = None, jobs: int 
     resolved = config.to_dict()
     resolved["grid"] = inputs.grid.to_dict()
     store.write_config(resolved)
-    points = inputs.points
+    points, grid, table_keys = inputs.points, inputs.grid, tuple(inputs.tables)
     manifest.update(
         n_points=len(points), grid=inputs.grid.to_dict(), versions=versions(), machine=machine(),
         backend=backend, jobs=jobs, status="running", last_started=now(),
@@ -133,13 +133,14 @@ def run_sweep(config: SweepConfig, out_dir: str | Path | None = None, jobs: int 
         table_build_s=round(table_s, 3),
     )
     store.write_manifest(manifest)
+    del inputs  # the workers memory-map the saved tables: free this process's copies
 
     done = store.done_points()
     pending = [int(i) for i in points.index if int(i) not in done]
-    maps = store.maps(len(points), inputs.grid.shape) if save_maps else None
+    maps = store.maps(len(points), grid.shape) if save_maps else None
     names = tuple(points.columns)
-    table_dirs = task_table_dirs(run_dir, inputs.tables)
-    truth_path = str(store.truth_path) if inputs.truth is not None else None
+    table_dirs = task_table_dirs(run_dir, table_keys)
+    truth_path = str(store.truth_path) if store.truth_path.exists() and config.truth is not None else None
     tasks = [Task(table_dirs, truth_path, config.model, names, tuple(batch),
                   tuple(tuple(float(v) for v in points.loc[i]) for i in batch),
                   config.metrics.threshold, tuple(config.metrics.window), save_maps)

@@ -232,3 +232,9 @@ def test_dask_backend_equals_loky(finished, tmp_path):
     assert outcome.n_done == 24
     dask_frame = pd.read_parquet(tmp_path / "dask" / "results.parquet")
     pd.testing.assert_frame_equal(dask_frame[["point", *METRIC_COLUMNS]], loky_frame[["point", *METRIC_COLUMNS]])
+
+
+def test_dry_run_of_the_bundled_paper_config_says_1440():
+    result = CliRunner().invoke(main, ["sweep", "--dry-run"])  # default: configs/paper.yaml
+    assert result.exit_code == 0, result.output
+    assert result.output.strip().splitlines()[-1] == "points: 1440"

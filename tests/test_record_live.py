@@ -296,3 +296,59 @@ def test_append_continues_the_log_and_its_capture(robots, tmp_path):
     again = tmp_path / "again.sonarlog"
     assert record(["--replay", raw, "--out", again]).exit_code == 0
     assert read_log(again).frame.equals(log.frame)
+
+
+def test_aria_style_client_over_tcp(robots):
+    """The sequence a stock ARIA client sends (arcos.md, 'What a stock ARIA client does'), over TCP.
+
+    No ARIA library is installable here, so this replays its documented behaviour byte for byte:
+    SYNC0-2, OPEN 1, CONFIG 1 every 200 ms for up to 1 s, BATTERYINFO (62), SETV, SETRV,
+    PULSE every 500 ms, then ENABLE 0 and, 100 ms later, CLOSE 1.
+    """
+    import socket
+
+    robot = robots()
+    host, port = "127.0.0.1", robot.endpoint.port
+    receiver = PacketReceiver()
+    packets = []
+    with socket.create_connection((host, port), timeout=2) as sock:
+        sock.settimeout(0.05)
+
+        def pump(seconds):
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                try:
+                    data = sock.recv(4096)
+                except socket.timeout:
+                    continue
+                packets.extend(receiver.data_received(data))
+
+        for sync in (arcos.sync0(), arcos.sync1(), arcos.sync2()):
+            sock.sendall(sync)
+            pump(0.3)
+        sync2 = [p for p in packets if p.id == 2 and p.data]
+        assert sync2, "no SYNC2 reply"
+        assert arcos.decode_sync2_reply(sync2[0]).subclass == "amigo-sh"
+        sock.sendall(arcos.open(1))
+        config = []
+        for _ in range(5):
+            sock.sendall(arcos.config(1))
+            pump(0.2)
+            config = [p for p in packets if p.id == 0x20]
+            if config:
+                break
+        assert config, "no CONFIGpac in 1 s"
+        sock.sendall(arcos.battery_info() + arcos.setv(500) + arcos.setrv(100))
+        for _ in range(4):
+            sock.sendall(arcos.pulse())
+            pump(0.5)
+        sips = [arcos.decode_sip(p) for p in packets if arcos.is_sip(p)]
+        assert len(sips) >= 15  # a SIP every 100 ms over ~2 s: command 62 did not end the session
+        sock.sendall(arcos.enable(False))
+        pump(0.1)
+        sock.sendall(arcos.close(1))
+        pump(0.3)
+    numbers = [n for n, _ in robot.command_numbers()]
+    assert numbers[-2:] == [int(arcos.Command.ENABLE), int(arcos.Command.CLOSE)]
+    assert int(arcos.Command.BATTERYINFO) in numbers and int(arcos.Command.CONFIG) in numbers
+    assert receiver.bad_checksums == 0

@@ -87,14 +87,14 @@ ODDS_FOLD_LOW = 1e-150
 
 
 @njit(cache=True)
-def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free,
+def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                    logodds, moments, count, total, total_sq):
     """Add every reading's evidence to the per-cell sums, for one parameter set.
 
-    ``logodds`` has one row per part: reading k adds to row ``k % parts`` the
+    ``logodds`` has one row per part: reading k adds to row ``cycle[k] % parts`` the
     logit(P(s|O)) of each cell it covers (Bayesian fusion as summed log-odds; P = 0
     gives -inf), so one pass gives the whole log's map (the rows' sum) and the maps
-    of its interleaved parts (even and odd readings for two). ``count``, ``total``
+    of its interleaved parts (even and odd firing cycles for two). ``count``, ``total``
     and ``total_sq`` get the number, sum and sum of squares of (P(s|O) - 0.5) of the
     values other than 0.5, for VSDNS, when ``moments`` is true.
     """
@@ -103,7 +103,7 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
     coefficients = np.empty(N_COEFFICIENTS)
     for k in range(offsets.size - 1):
         s_k = s[k]
-        part = k % parts
+        part = cycle[k] % parts
         reach = s_k if free[k] else s_k + region1_halfwidth
         reading_coefficients(code, params, s_k, free[k], coefficients)
         for j in range(offsets[k], offsets[k + 1]):

@@ -35,15 +35,16 @@ class EvidenceMap:
         return posterior(self.logodds, prior, clamp).reshape(self.grid.shape)
 
     def part_posterior(self, part: int, prior: float = 0.5, clamp=None) -> np.ndarray:
-        """The map of readings ``part, part + parts, ...`` alone."""
+        """The map of the readings of firing cycles ``part, part + parts, ...`` alone."""
         return posterior(self.part_logodds[part], prior, clamp).reshape(self.grid.shape)
 
 
 def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True) -> EvidenceMap:
     """Fuse every reading of the table under ``model`` (a ``models`` instance).
 
-    With ``parts = 2`` the same pass also keeps the even and the odd readings' maps
-    apart. ``moments=False`` skips the VSDNS sums (left zero) where they are not needed.
+    With ``parts = 2`` the same pass also keeps the maps of the even and the odd
+    firing cycles apart (two halves of the log, each with every transducer).
+    ``moments=False`` skips the VSDNS sums (left zero) where they are not needed.
     """
     if parts < 1:
         raise ValueError(f"parts must be >= 1 (got {parts})")
@@ -54,6 +55,6 @@ def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True)
     total = np.zeros(n)
     total_sq = np.zeros(n)
     accumulate_map(model.code, model.params(), float(model.cone_deg), float(model.region1_halfwidth),
-                   table.offsets, table.cell, table.r, table.alpha, table.s, table.free,
+                   table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
                    logodds, moments, count, total, total_sq)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)

@@ -28,7 +28,7 @@ def proposed_p(r, alpha, s, p1, p2, p3, p4, p5, free=False):
 
 
 def standard_p(r, alpha, s, beta, tolerance, max_occupied, max_range, free=False):
-    if alpha > beta:
+    if alpha > beta or r >= max_range:  # eqs. 1-4 hold inside the sensor's range only
         return 0.5
     strength = ((max_range - r) / max_range + (beta - alpha) / beta) / 2
     if free:

@@ -1,6 +1,10 @@
 """Summed log-odds against the sequential Bayes rule (eq. 6)."""
 
+import math
+from fractions import Fraction
+
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -11,12 +15,21 @@ probabilities = st.floats(0.001, 0.999)
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(probabilities, min_size=1, max_size=30))
-def test_summed_logodds_equals_sequential(ps):
-    expected = 0.5
+def test_summed_logodds_equals_exact_sequential_bayes(ps):
+    # eq. 6 applied in exact rational arithmetic: no rounding, no saturation near 0 or 1
+    exact = Fraction(1, 2)
     for p in ps:
-        expected = sequential_update(expected, p)
-    got = posterior(np.sum(logit(np.array(ps))))
-    assert abs(got - expected) <= 1e-9 * max(1.0, 1 / min(expected, 1 - expected) if 0 < expected < 1 else 1)
+        q = Fraction(p)
+        exact = q * exact / (q * exact + (1 - q) * (1 - exact))
+    exact_logodds = math.log(exact.numerator) - math.log(exact.denominator) - math.log(1 - exact)
+    summed = float(np.sum(logit(np.array(ps))))
+    assert summed == pytest.approx(exact_logodds, rel=1e-9, abs=1e-9)
+    # the posterior is right to a relative 1e-9 on its smaller side, where floats can say it
+    got = float(posterior(summed))
+    if exact < Fraction(1, 2):
+        assert got == pytest.approx(float(exact), rel=1e-9)
+    else:
+        assert 1 - got == pytest.approx(float(1 - exact), rel=1e-6, abs=1e-15)
 
 
 @settings(max_examples=100, deadline=None)

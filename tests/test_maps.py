@@ -33,6 +33,11 @@ def compare_with_reference(readings, model, model_p, policy, table_cone=None, ta
     expected, samples = reference_map(readings.x, readings.y, readings.heading, readings.range_m,
                                       readings.no_echo, GRID, model_p, policy)
     np.testing.assert_allclose(em.posterior(), expected, atol=1e-9)
+    # and the evidence itself, where saturated posteriors could hide a difference
+    ref_logodds = np.zeros(GRID.n_cells)
+    for cell, values in samples.items():
+        ref_logodds[cell] = sum(-math.inf if v == 0 else math.log(v / (1 - v)) for v in values)
+    np.testing.assert_allclose(em.logodds, ref_logodds, rtol=1e-9, atol=1e-9)
     counts = np.zeros(GRID.n_cells, dtype=int)
     sums = np.zeros(GRID.n_cells)
     sq = np.zeros(GRID.n_cells)
@@ -57,14 +62,16 @@ def test_proposed_map_equals_reference(seed, p5, p3, policy):
                            table_cone=40.0, table_region1=1.5)  # a sweep's wide table serves a narrow model
 
 
-@settings(max_examples=8, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.sampled_from([10.0, 25.0]))
-def test_standard_map_equals_reference(seed, beta):
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([10.0, 25.0]), st.sampled_from([20.0, 8.0]),
+       st.sampled_from(["drop", "free"]))
+def test_standard_map_equals_reference(seed, beta, max_range, policy):
+    # max_range 8 cells (0.8 m) lies inside many readings: cells beyond R must say nothing
     rng = np.random.default_rng(seed)
-    readings = random_readings(rng, 10)
-    model = StandardModel(beta=beta, tolerance=0.5, max_occupied=0.98, max_range=20)
-    compare_with_reference(readings, model, lambda r, a, s, free: standard_p(r, a, s, beta, 0.5, 0.98, 20, free),
-                           "drop")
+    readings = random_readings(rng, 10, no_echo_rate=0.2)
+    model = StandardModel(beta=beta, tolerance=0.5, max_occupied=0.98, max_range=max_range)
+    compare_with_reference(readings, model,
+                           lambda r, a, s, free: standard_p(r, a, s, beta, 0.5, 0.98, max_range, free), policy)
 
 
 def test_standard_zero_cell_stays_zero_not_nan():
@@ -76,6 +83,28 @@ def test_standard_zero_cell_stays_zero_not_nan():
     post = build_map(build_table(readings, grid, 15, 0.5), model).posterior()
     assert post[5, 5] == 0.0
     assert not np.isnan(post).any()
+
+
+@pytest.mark.parametrize("n", [150, 1000])
+def test_long_runs_of_evidence_on_one_cell_fold_exactly(n):
+    # n readings from one pose: the cells at r = s on the axis get P4 each time, the cells
+    # near the sensor P1-ish each time; their odds leave [1e-150, 1e150] and are folded
+    grid = Grid(0.1, 20, 20, 0.0, 0.0)
+    readings = Readings(np.full(n, 0.05), np.full(n, 1.05), np.zeros(n), np.full(n, 1.0), np.zeros(n, bool))
+    model = ParameterizedModel(p1=0.02, p2=0.15, p3=1.0, p4=0.98, p5=15)
+    em = build_map(build_table(readings, grid, 15.0, 1.0), model, parts=2)
+    # cell (ix, iy) = (10, 10): centre (1.05, 1.05), on the axis at r = 10 cells = s
+    cell = 10 * 20 + 10
+    assert em.count[cell] == n
+    assert em.logodds[cell] == pytest.approx(n * math.log(0.98 / 0.02), rel=1e-12)
+    folds = abs(em.part_logodds[0][cell]) / math.log(1e150)  # how often each half's odds were folded
+    assert folds > 5 if n == 1000 else folds < 1  # both sides of the fold are exercised
+    # a cell in Region 2: every reading gives the same value, so the sum is n times its logit
+    near = 10 * 20 + 3  # centre (0.35, 1.05): r = 3 cells on the axis
+    p = 0.02 + (0.5 - 0.15 - 0.02) * 3.0 / (10.0 - 1.0)
+    assert em.logodds[near] == pytest.approx(n * math.log(p / (1 - p)), rel=1e-12)
+    # the two halves hold half of the evidence each
+    assert em.part_logodds[0][cell] == pytest.approx(em.part_logodds[1][cell], rel=1e-12)
 
 
 def test_rows_sorted_by_alpha_so_narrow_cones_are_prefixes():
@@ -208,13 +237,15 @@ def test_map_missing_and_malformed_log(tmp_path):
     assert isinstance(result.exception, SystemExit)
 
 
-def test_interleaved_parts_are_the_maps_of_even_and_odd_readings():
+def test_interleaved_parts_are_the_maps_of_even_and_odd_firing_cycles():
     rng = np.random.default_rng(11)
-    readings = random_readings(rng, 9)
+    base = random_readings(rng, 12)
+    cycle = np.arange(12) // 3  # a ring of three transducers: cycles 0,0,0,1,1,1,...
+    readings = Readings(base.x, base.y, base.heading, base.range_m, base.no_echo, cycle)
     model = ParameterizedModel(p5=25)
     em = build_map(build_table(readings, GRID, 25.0, 1.0), model, parts=2)
     for part in (0, 1):
-        pick = np.arange(part, 9, 2)
+        pick = np.flatnonzero(cycle % 2 == part)
         expected, _ = reference_map(readings.x[pick], readings.y[pick], readings.heading[pick],
                                     readings.range_m[pick], readings.no_echo[pick], GRID,
                                     lambda r, a, s, free: proposed_p(r, a, s, 0.02, 0.15, 1.0, 0.98, 25, free))

@@ -16,8 +16,8 @@ CELL = st.sampled_from([0.0, 0.2, 0.5, 0.5, 0.8, 1.0]) | st.floats(0, 1)
 
 
 def reference(a, b, t=0.5):
-    """Slow reference: loop over cells with the three-valued state."""
-    state = lambda v: None if v == t else (1 if v > t else 0)  # noqa: E731
+    """Slow reference: loop over cells with the three-valued state (unknown = never updated = 0.5)."""
+    state = lambda v: None if v == 0.5 else (1 if v > t else 0)  # noqa: E731
     pos = neg = only_a = only_b = 0
     for va, vb in zip(np.ravel(a), np.ravel(b)):
         sa, sb = state(va), state(vb)
@@ -29,6 +29,15 @@ def reference(a, b, t=0.5):
         elif sb is not None:
             only_b += 1
     return pos, neg, only_a, only_b
+
+
+def test_unknown_is_the_prior_whatever_the_threshold():
+    # threshold 0.6: 0.5 cells are unknown (never updated), 0.55 is known and empty, 0.6 known and empty
+    a = [[0.5, 0.55, 0.6, 0.9]]
+    b = [[0.5, 0.2, 0.61, 0.5]]
+    r = map_agreement(a, b, threshold=0.6)
+    # cell 0 unknown in both; cell 1 empty/empty (+); cell 2 empty/occupied (-); cell 3 only in a
+    assert r == Agreement(positive=1, negative=1, agreement=0.5, only_a=1, only_b=0)
 
 
 def test_hand_computed():

@@ -109,6 +109,20 @@ def test_standard_matches_reference(beta, tol, mo, s):
     np.testing.assert_allclose(m.p_occupied(r[:, None], a[None, :], s), expected, atol=1e-12)
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.floats(1, 40), st.floats(0.1, 3), st.floats(0.55, 0.99), st.floats(10, 60), st.floats(0.0, 1.2),
+       st.booleans())
+def test_standard_stays_a_probability_up_to_and_beyond_max_range(beta, tol, mo, max_range, frac, free):
+    # readings near and past R (a user max_range below the echoes, or the free policy)
+    m = StandardModel(beta=beta, tolerance=tol, max_occupied=mo, max_range=max_range)
+    s = frac * max_range
+    r = np.linspace(0, s + 2 * tol + 1, 301)
+    a = np.linspace(0, beta, 21)
+    values = m.p_occupied(r[:, None], a[None, :], s, free=free)
+    assert np.all(values >= 0.0) and np.all(values < 1.0)
+    assert np.all(values[r >= max_range] == 0.5)
+
+
 def test_free_readings_give_empty_only():
     values = FIG6.p_occupied(np.linspace(0, 60, 200), 0.0, 50.0, free=True)
     assert np.all(values <= 0.5)

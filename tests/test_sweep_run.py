@@ -1,5 +1,6 @@
 """Running sweeps: results, resume after a kill, refusals, failures, Dask equals loky."""
 
+import math
 import os
 import signal
 import subprocess
@@ -238,3 +239,65 @@ def test_dry_run_of_the_bundled_paper_config_says_1440():
     result = CliRunner().invoke(main, ["sweep", "--dry-run"])  # default: configs/paper.yaml
     assert result.exit_code == 0, result.output
     assert result.output.strip().splitlines()[-1] == "points: 1440"
+
+
+def test_truth_from_a_world_is_placed_by_the_start_pose(tmp_path):
+    """The room in the robot's start frame, written in world coordinates from a start pose
+    (2 m, 1 m, 30 deg), must come back in the log's frame exactly where it is."""
+    from sonargrid_cli.geometry import Grid
+    from sonargrid_cli.sim.world import load_world, rasterize
+    from sonargrid_cli.sweep.truth import truth_on_grid
+
+    corners = [(-1.0, -1.5), (3.0, -1.5), (3.0, 1.5), (-1.0, 1.5), (-1.0, -1.5)]
+    x0, y0, th = 2.0, 1.0, math.radians(30)
+    world = [(x0 + math.cos(th) * x - math.sin(th) * y, y0 + math.sin(th) * x + math.cos(th) * y) for x, y in corners]
+    (tmp_path / "world.yaml").write_text("walls:\n  - {points: %s}\n" % [list(p) for p in world])
+    (tmp_path / "start.yaml").write_text("walls:\n  - {points: %s}\n" % [list(p) for p in corners])
+    grid = Grid(0.1, 50, 40, -1.27, -1.73)  # walls fall mid-cell: no rounding at cell edges
+    got = truth_on_grid(tmp_path / "world.yaml", {"start_pose": [2.0, 1.0, 30.0]}, grid)
+    expected = rasterize(load_world(tmp_path / "start.yaml"), 0.1, (-1.27, -1.73), (50, 40))
+    assert expected.sum() > 100
+    np.testing.assert_array_equal(got, expected)
+
+
+def test_world_truth_without_start_pose_is_refused(tmp_path):
+    from sonargrid_cli.errors import InputError
+    from sonargrid_cli.geometry import Grid
+    from sonargrid_cli.sweep.truth import truth_on_grid
+
+    (tmp_path / "room.yaml").write_text(ROOM_WORLD)
+    with pytest.raises(InputError, match="start_pose"):
+        truth_on_grid(tmp_path / "room.yaml", {"robot": "amigo-sh"}, Grid(0.1, 10, 10))
+
+
+def test_standard_model_sweep_near_max_range_has_no_failures(tmp_path):
+    """Murphy's model with wide cones and Region 1 reaching past max range (configs/standard.yaml's corner)."""
+    cfg_path = make_config(tmp_path)
+    text = cfg_path.read_text().split("parameters:")[0] + """parameters:
+  beta: [15, 40]
+  tolerance: [0.5, 1.5]
+  max_occupied: [0.98]
+  max_range: [25, 50]
+truth: room.yaml
+"""
+    cfg_path.write_text(text.replace("model: proposed", "model: standard"))
+    outcome = run_sweep(load_config(cfg_path), tmp_path / "run", jobs=1, progress=False)
+    frame = pd.read_parquet(tmp_path / "run" / "results.parquet")
+    assert outcome.n_failed == 0 and frame["error"].isna().all(), frame["error"].dropna().tolist()
+    assert np.isfinite(frame[["vsdns", "noise_mean", "map_score", "agreement"]].to_numpy()).all()
+
+
+def test_logs_from_different_starts_are_refused(tmp_path):
+    cfg_path = make_config(tmp_path)
+    text = (tmp_path / "b.sonarlog").read_text().replace("start_pose: [0.0, 0.0, 0.0]", "start_pose: [1.0, 0.0, 0.0]")
+    (tmp_path / "b.sonarlog").write_text(text)
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "run"), "-q"])
+    assert result.exit_code == 1 and "differs from log a's" in result.output
+
+
+def test_a_log_without_readings_is_refused(tmp_path):
+    cfg_path = make_config(tmp_path)
+    text = (tmp_path / "a.sonarlog").read_text()
+    (tmp_path / "a.sonarlog").write_text(text[: text.index("t_s,")] + "t_s,x_mm,y_mm,th_deg,sonar,range_mm\n")
+    result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "run"), "-q"])
+    assert result.exit_code == 1 and "no readings" in result.output

@@ -11,13 +11,22 @@ from ..logs import SonarLog
 
 @dataclass(frozen=True)
 class Readings:
-    """Per reading: sensor position (m), acoustic-axis heading (rad), range (m), and no-echo flag."""
+    """Per reading: sensor position (m), acoustic-axis heading (rad), range (m), no-echo flag.
+
+    ``cycle`` numbers the firing cycles (one turn of the sonar ring): readings of
+    even and odd cycles make the two halves of a log that each see every transducer.
+    """
 
     x: np.ndarray
     y: np.ndarray
     heading: np.ndarray
     range_m: np.ndarray
     no_echo: np.ndarray
+    cycle: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.cycle is None:
+            object.__setattr__(self, "cycle", np.arange(len(self.x), dtype=np.int64))
 
     def __len__(self) -> int:
         return len(self.x)
@@ -29,7 +38,8 @@ class Readings:
 def sensor_readings(log: SonarLog) -> Readings:
     """Where each transducer was and where it pointed when it fired, in the log's frame.
 
-    A reading at or beyond the log's maximum range is flagged as no echo.
+    A reading at or beyond the log's maximum range is flagged as no echo, and its
+    range is the maximum range (it says nothing of what lies beyond).
     """
     frame = log.frame
     mounts = log.mounts
@@ -41,4 +51,7 @@ def sensor_readings(log: SonarLog) -> Readings:
     y = (frame["y_mm"].to_numpy() + s * mx + c * my) / 1000.0
     heading = th + np.deg2rad(mh)
     range_mm = frame["range_mm"].to_numpy()
-    return Readings(x, y, heading, range_mm / 1000.0, range_mm >= log.max_range_mm)
+    no_echo = range_mm >= log.max_range_mm
+    range_m = np.where(no_echo, log.max_range_mm, range_mm) / 1000.0
+    ring = max(len(np.unique(sonar)), 1)  # transducers fire in turn: one cycle is one of each
+    return Readings(x, y, heading, range_m, no_echo, np.arange(len(sonar), dtype=np.int64) // ring)

@@ -19,7 +19,7 @@ from ..kernels import build_cone_table
 from .grid import Grid
 from .poses import Readings
 
-ARRAYS = ("offsets", "cell", "r", "alpha", "s", "free")
+ARRAYS = ("offsets", "cell", "r", "alpha", "s", "free", "cycle")
 MAX_RANGE_POLICIES = ("drop", "free")
 
 
@@ -28,7 +28,8 @@ class GeometryTable:
     """Rows of (cell, r, alpha) per reading, with each reading's range ``s`` (cells).
 
     ``offsets[k]:offsets[k + 1]`` are reading k's rows. ``free[k]`` marks a max-range
-    reading kept as empty-space evidence (policy ``free``). ``max_cone_deg`` and
+    reading kept as empty-space evidence (policy ``free``); ``cycle[k]`` is its firing
+    cycle in the log (for the maps of even and odd cycles). ``max_cone_deg`` and
     ``max_region1`` (cells) bound the models this table can serve.
     """
 
@@ -41,6 +42,7 @@ class GeometryTable:
     alpha: np.ndarray
     s: np.ndarray
     free: np.ndarray
+    cycle: np.ndarray
 
     @property
     def n_readings(self) -> int:
@@ -121,4 +123,4 @@ def build_table(readings: Readings, grid: Grid, max_cone_deg: float, max_region1
         np.ascontiguousarray(readings.heading[keep]), np.ascontiguousarray(reach),
         float(max_cone_deg), grid.nx, grid.ny)
     return GeometryTable(grid, float(max_cone_deg), float(max_region1), offsets, cell, r, alpha,
-                         np.ascontiguousarray(s), free)
+                         np.ascontiguousarray(s), free, np.ascontiguousarray(readings.cycle[keep]))

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import as_grid, check_same_shape, check_threshold
+from .vsdns import UNKNOWN_VALUE as UNKNOWN
 
 __all__ = ["Agreement", "binary_agreement", "map_agreement"]
 
@@ -46,8 +47,9 @@ def map_agreement(a, b, threshold: float = 0.5) -> Agreement:
     a, b : (ny, nx) array_like of float
         Posterior grids of the same shape, values in [0, 1].
     threshold : float, optional
-        A cell above it is occupied (1), below it empty (0), exactly equal to it
-        unknown.
+        A known cell above it is occupied (1), otherwise empty (0). Unknown means
+        never updated: exactly the prior, 0.5, whatever the threshold
+        (spec/metrics.md section 3).
 
     Returns
     -------
@@ -63,8 +65,8 @@ def map_agreement(a, b, threshold: float = 0.5) -> Agreement:
     gb = as_grid(b, "b")
     check_same_shape(ga, gb, "a", "b")
     t = check_threshold(threshold)
-    known_a = ga != t
-    known_b = gb != t
+    known_a = ga != UNKNOWN
+    known_b = gb != UNKNOWN
     both = known_a & known_b
     occ_a = ga > t
     occ_b = gb > t

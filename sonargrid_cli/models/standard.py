@@ -34,9 +34,11 @@ def standard_cell(r, alpha, c):
     """P(s|O) of a cell (r cells, alpha degrees) from ``standard_reading``'s ``c``.
 
     Region 1 peaks at its near edge, and P(s|O) is exactly 0 at r = 0 on the axis:
-    the defects the paper criticises, kept on purpose.
+    the defects the paper criticises, kept on purpose. A cell at or beyond the
+    maximum range R gets 0.5: eqs. 1-4 are not defined there ((R - r)/R < 0 would put
+    P(s|O) outside [0, 1]).
     """
-    if alpha > c[3]:
+    if alpha > c[3] or r >= c[5]:
         return 0.5
     strength = ((c[5] - r) * c[6] + (c[3] - alpha) * c[4]) / 2.0
     if abs(r - c[0]) <= c[1]:

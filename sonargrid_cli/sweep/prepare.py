@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..errors import InputError
 from ..geometry import GeometryTable, Grid, build_table, fit_grid, sensor_readings
 from ..logs import SonarLog, read_log
 from .config import SweepConfig
@@ -31,13 +32,25 @@ class SweepInputs:
 
 
 def load_logs(config: SweepConfig) -> dict[str, SonarLog]:
+    """The sweep's logs, checked to be usable together: readings left, one frame, one range."""
     paths = {"a": config.logs.a} if config.logs.b is None else {"a": config.logs.a, "b": config.logs.b}
     logs = {}
     for key, path in paths.items():
         log = read_log(path)
         if config.sonars is not None:
             log = log.select_sonars(config.sonars)
+        if len(log) == 0:
+            chosen = "" if config.sonars is None else f" of sonars {list(config.sonars)}"
+            raise InputError(path, f"no readings{chosen} to map")
         logs[key] = log
+    if "b" in logs:
+        a, b = logs["a"].header, logs["b"].header
+        if logs["a"].max_range_mm != logs["b"].max_range_mm:
+            raise InputError(config.logs.b, f"max_range_mm {b['max_range_mm']} differs from log a's "
+                             f"{a['max_range_mm']}: the two runs must come from the same sensor")
+        if "start_pose" in a and "start_pose" in b and list(a["start_pose"]) != list(b["start_pose"]):
+            raise InputError(config.logs.b, f"start_pose {b['start_pose']} differs from log a's {a['start_pose']}: "
+                             "two-run agreement needs two runs from the same start")
     return logs
 
 

@@ -24,7 +24,11 @@ def truth_on_grid(path: Path, log_header: dict, grid: Grid) -> np.ndarray:
         from ..sim.world import load_world, rasterize, transform_world
 
         world = load_world(path)
-        pose = log_header.get("start_pose", [0.0, 0.0, 0.0])
+        if "start_pose" not in log_header:
+            raise InputError(path, "a world file as truth needs the log header's 'start_pose' (where the robot "
+                             "started in the world, [x_m, y_m, th_deg]; `record --start-pose` writes it), "
+                             "or give a truth raster in the log's frame")
+        pose = log_header["start_pose"]
         try:
             pose = tuple(float(v) for v in pose)
             if len(pose) != 3:

@@ -8,3 +8,7 @@ logs; ``cli`` is the thin command-line layer.
 """
 
 __version__ = "0.1.0"
+
+from . import compiled_cache as _compiled_cache  # noqa: E402
+
+_compiled_cache.configure()  # before any compiled function is defined

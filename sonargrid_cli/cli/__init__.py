@@ -7,11 +7,13 @@ Subcommands are imported only when used (click's lazy-loading pattern), so
 from __future__ import annotations
 
 import os
+import warnings
 from importlib import import_module
 
 import click
 
 from .. import __version__
+from .common import one_line
 
 # command name -> (module in this package, click object in it); in the order of the data flow
 COMMANDS = {
@@ -25,10 +27,26 @@ COMMANDS = {
 }
 
 
+def _one_line_warnings(previous):
+    """A ``warnings.showwarning`` printing a ``UserWarning`` (the library's warnings to the
+    user, e.g. a torn final log line) as ``warning: MESSAGE`` on stderr, without the
+    source line; other categories go to ``previous``."""
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, UserWarning):
+            click.echo(f"warning: {one_line(str(message))}", err=True)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    return show
+
+
 class _Group(click.Group):
     """Loads subcommands lazily, and turns an unexpected error (a bug) into one line.
 
-    ``SONARGRID_DEBUG=1`` shows the traceback instead.
+    ``SONARGRID_DEBUG=1`` shows the traceback instead. While a command runs, the
+    library's warnings print as one line each (``warning: ...``); the previous
+    ``warnings.showwarning`` is restored afterwards, so library use is unaffected.
     """
 
     def list_commands(self, ctx):
@@ -41,6 +59,11 @@ class _Group(click.Group):
         return getattr(import_module(f".{module_name}", __name__), attribute)
 
     def invoke(self, ctx):
+        with warnings.catch_warnings():  # restores showwarning (and the filters) on the way out
+            warnings.showwarning = _one_line_warnings(warnings.showwarning)
+            return self._invoke(ctx)
+
+    def _invoke(self, ctx):
         try:
             return super().invoke(ctx)
         except (click.ClickException, click.exceptions.Exit, click.Abort, SystemExit, KeyboardInterrupt):

@@ -1,25 +1,59 @@
-"""What the subcommands share: turning library errors into one clear line."""
+"""What the subcommands share: turning library and OS errors into one clear line."""
 
 from __future__ import annotations
 
 import functools
+import math
+from pathlib import Path
 
 import click
 
 from ..errors import SonargridError
 
 
+def one_line(message: str) -> str:
+    """``message`` on one line: a safety net for messages that carry a multi-line text."""
+    lines = [line.strip() for line in str(message).splitlines() if line.strip()]
+    return " ".join(lines)
+
+
+def os_error_message(exc: OSError) -> str:
+    """``FILE: reason`` (``FILE -> FILE2: reason`` for a rename or copy) for an OS error."""
+    reason = exc.strerror or str(exc) or type(exc).__name__
+    if exc.filename is None:
+        return reason
+    where = str(exc.filename)
+    if getattr(exc, "filename2", None) is not None:
+        where = f"{where} -> {exc.filename2}"
+    return f"{where}: {reason}"
+
+
 def one_line_errors(func):
-    """Run a command body, turning a ``SonargridError`` into a click error (one line, exit 1)."""
+    """Run a command body, turning a ``SonargridError`` or an ``OSError`` (an unwritable or
+    impossible path, a full disk...) into a click error: one line, exit 1."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
         try:
             return func(*args, **kwargs)
         except SonargridError as exc:
-            raise click.ClickException(str(exc)) from None
+            raise click.ClickException(one_line(str(exc))) from None
+        except OSError as exc:
+            raise click.ClickException(one_line(os_error_message(exc))) from None
 
     return wrapper
+
+
+def make_dir(path: Path) -> None:
+    """Create ``path`` and its parents, or raise a one-line error saying which part is not a directory."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        for part in (path, *path.parents):
+            if part.exists() and not part.is_dir():
+                raise click.ClickException(f"{part}: exists and is not a directory") from None
+        raise
 
 
 def parse_pair(value: str | None, sep: str, kind, option: str):
@@ -34,3 +68,43 @@ def parse_pair(value: str | None, sep: str, kind, option: str):
     except ValueError:
         raise click.BadParameter(f"expected two values separated by {sep!r} (got {value!r})",
                                  param_hint=option) from None
+
+
+def parse_start_pose(ctx, param, value: str | None):
+    """A click callback: ``X,Y,TH`` (metres, metres, degrees) as three finite floats, or None."""
+    if value is None:
+        return None
+    parts = value.split(",")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        pose = tuple(float(p) for p in parts)
+        if not all(math.isfinite(v) for v in pose):
+            raise ValueError
+    except ValueError:
+        raise click.BadParameter(f"expected X,Y,TH: three finite numbers, metres, metres, degrees "
+                                 f"(got {value!r})", ctx=ctx, param=param) from None
+    return pose
+
+
+def check_can_create(path: Path) -> None:
+    """Fail early, in one line, when the file ``path`` could not be created.
+
+    An existing ``path`` is left to the command's own overwrite checks; a missing folder
+    to the command (it may create it). A folder that is a file, or one that refuses new
+    files (``/proc``, read-only, no permission), is an error before any work is done.
+    """
+    path = Path(path)
+    if path.exists():
+        return
+    parent = path.parent
+    for part in (parent, *parent.parents):
+        if part.exists():
+            if not part.is_dir():
+                raise click.ClickException(f"{part}: exists and is not a directory")
+            break
+    if not parent.is_dir():
+        return
+    with open(path, "x"):  # an OSError here is turned into one line by one_line_errors
+        pass
+    path.unlink()

@@ -17,7 +17,7 @@ from ..imports.rosbag import (
     import_rosbag,
 )
 from ..logs import load_robot, write_log
-from .common import one_line_errors
+from .common import check_can_create, make_dir, one_line_errors, parse_start_pose
 
 
 @click.group("import")
@@ -80,9 +80,12 @@ def _parse_topics(ctx, param, values):
               help="Keep a transducer's reading only when its range changed (RosAria repeats "
                    "each transducer's latest reading in every cloud).")
 @click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+@click.option("--start-pose", callback=parse_start_pose, metavar="X,Y,TH",
+              help="Where the robot started in the world file's frame (metres, metres, degrees), "
+                   "written to the log header as start_pose so a sweep's world-file truth can be placed.")
 @one_line_errors
 def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, stamps, pose_lookup,
-           changed_only, force):
+           changed_only, force, start_pose):
     """Import a RosAria recording (ROS 1 .bag file or ROS 2 bag directory) as a sonar log.
 
     Reads the odometry (--pose-topic) and the sonar point cloud (--sonar-topic) or
@@ -100,6 +103,7 @@ def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, st
         raise click.ClickException(f"{out} exists (use --force to overwrite)")
     if out.is_dir():
         raise click.ClickException(f"{out} is a directory, not a log file")
+    check_can_create(out)  # before reading the bag
     profile = load_robot(robot)
     options = RosbagImportOptions(pose_topic=pose_topic, sonar_topic=sonar_topic,
                                   range_topics=range_topics, sonar_map=sonar_map, stamps=stamps,
@@ -112,7 +116,9 @@ def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, st
             click.echo(f"warning: {warning.message}", err=True)
         else:
             warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    if start_pose is not None:
+        header["start_pose"] = list(start_pose)  # the log is in the start frame; this places it in the world
+    make_dir(out.parent)
     write_log(out, header, frame)
     duration = float(frame["t_s"].iloc[-1] - frame["t_s"].iloc[0]) if len(frame) else 0.0
     click.echo(f"{len(frame)} readings over {duration:.1f} s from {', '.join(header['sonar_topics'])} "

@@ -7,8 +7,9 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..errors import ParameterError
-from ..logs import read_log
+from ..errors import InputError
+from ..geometry.grid import MAX_COORDINATE_M
+from ..logs import SonarLog, read_log
 from ..mapping import grid_for_log, map_log, model_for_log
 from ..models import PARAMETER_NAMES
 from .common import one_line_errors, parse_pair
@@ -31,10 +32,13 @@ def _parse_sonars(value: str | None):
     if value is None:
         return None
     try:
-        return [int(v) for v in value.split(",") if v.strip()]
+        sonars = [int(v) for v in value.split(",") if v.strip()]
     except ValueError:
         raise click.BadParameter(f"expected comma-separated sonar numbers (got {value!r})",
                                  param_hint="--sonars") from None
+    if not sonars:
+        raise click.BadParameter("name at least one sonar, e.g. 0,1,2,3,4,5", param_hint="--sonars")
+    return sonars
 
 
 @click.command("map")
@@ -68,9 +72,18 @@ def map_command(log, model, sets, resolution, size, origin, sonars, max_range_po
         raise click.BadParameter("must be > 0", param_hint="--resolution")
     if size is not None and min(size) < 1:
         raise click.BadParameter("both sizes must be at least 1", param_hint="--size")
+    for path, option in ((npy, "--npy"), (png, "--png")):  # before the work, not after it
+        if path is not None and path.is_dir():
+            raise click.BadParameter(f"{path} is a directory; give a file name", param_hint=option)
+        if path is not None and not path.absolute().parent.is_dir():
+            raise click.BadParameter(f"{path.parent}: no such directory", param_hint=option)
     sonar_log = read_log(log)
+    _check_bounds(sonar_log)
     if sonar_list is not None:
         sonar_log = sonar_log.select_sonars(sonar_list)
+    if len(sonar_log) == 0:
+        after = "" if sonar_list is None else f" (after selecting sonars {','.join(map(str, sonar_list))})"
+        raise InputError(log, f"no readings{after}: nothing to map")
     model_obj = model_for_log(model, params, sonar_log, resolution)
     grid = grid_for_log(sonar_log, resolution, size, origin)
     result = map_log(sonar_log, model_obj, grid, max_range_policy)
@@ -79,17 +92,37 @@ def map_command(log, model, sets, resolution, size, origin, sonars, max_range_po
     click.echo(f"{log}: {len(sonar_log)} readings, grid {grid.nx}x{grid.ny} at {grid.resolution:g} m, "
                f"{model} model ({described}); known cells {int(np.sum(posterior != 0.5))}")
     if npy is not None:
-        _write(npy, lambda p: np.save(p, posterior))
+        with open(npy, "wb") as out:  # exactly this path: np.save(path) would add ".npy"
+            np.save(out, posterior)
         click.echo(f"wrote {npy}")
     if png is not None:
-        from ..render import save_map_png
-
-        _write(png, lambda p: save_map_png(p, posterior, grid, f"{log.name}: {model} model, {described}"))
+        _save_png(png, posterior, grid, f"{log.name}: {model} model, {described}")
         click.echo(f"wrote {png}")
 
 
-def _write(path: Path, save) -> None:
+def _check_bounds(sonar_log: SonarLog) -> None:
+    """Refuse poses and ranges beyond MAX_COORDINATE_M (they would overflow the grid arithmetic)."""
+    limit_mm = MAX_COORDINATE_M * 1000.0
+    for column in ("x_mm", "y_mm", "range_mm"):
+        values = sonar_log.frame[column].to_numpy(dtype=float)
+        beyond = np.abs(values) > limit_mm
+        if beyond.any():
+            row = int(np.argmax(beyond))
+            raise InputError(sonar_log.path, f"reading {row + 1}: {column} = {values[row]:g} is beyond "
+                             f"the {limit_mm:g} mm this map can hold")
+
+
+def _save_png(path: Path, posterior, grid, title: str) -> None:
+    """A picture of the map at exactly ``path`` (PNG whatever the suffix)."""
+    import matplotlib.pyplot as plt
+
+    from ..render.maps import draw_map
+
+    fig, ax = plt.subplots(figsize=(6, 5.2), dpi=110)
     try:
-        save(path)
-    except OSError as exc:
-        raise ParameterError(f"{path}: cannot write: {exc.strerror}") from None
+        draw_map(ax, posterior, grid, title)
+        fig.tight_layout()
+        with open(path, "wb") as out:
+            fig.savefig(out, format="png")
+    finally:
+        plt.close(fig)

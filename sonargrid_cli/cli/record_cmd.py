@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from .common import one_line_errors
+from .common import check_can_create, one_line_errors, parse_start_pose
 
 
 @click.command("record")
@@ -28,8 +28,11 @@ from .common import one_line_errors
               help="Decode a --raw capture offline instead of recording.")
 @click.option("--append", is_flag=True, help="Continue an existing log.")
 @click.option("--force", is_flag=True, help="Overwrite an existing log.")
+@click.option("--start-pose", callback=parse_start_pose, metavar="X,Y,TH",
+              help="Where the robot started in the world file's frame (metres, metres, degrees), "
+                   "written to the log header as start_pose so a sweep's world-file truth can be placed.")
 @one_line_errors
-def record(port, baud, out, duration, drive, raw, replay_path, append, force):
+def record(port, baud, out, duration, drive, raw, replay_path, append, force, start_pose):
     """Record sonar readings and odometry poses from an ARCOS robot into a sonarlog.
 
     Connects as ARIA does (sync, OPEN, SONAR 1, and ENABLE 1 when driving), keeps
@@ -47,17 +50,24 @@ def record(port, baud, out, duration, drive, raw, replay_path, append, force):
 
     if append and force:
         raise click.UsageError("--append and --force exclude each other")
+    if append and start_pose is not None and out.exists() and out.stat().st_size > 0:
+        raise click.UsageError("--start-pose goes into the header of a new log; --append keeps the existing header")
     if replay_path is not None:
         if port or drive or raw or duration:
-            raise click.UsageError("--replay decodes a capture: it takes only --out, --append or --force")
+            raise click.UsageError("--replay decodes a capture: it takes only --out, --append, --force "
+                                   "or --start-pose")
         if out.exists() and out.stat().st_size > 0 and not (append or force):
             raise click.ClickException(f"{out} exists (use --force to overwrite it or --append to continue it)")
-        counts = replay(replay_path, out, append=append)
+        check_can_create(out)
+        counts = replay(replay_path, out, append=append, start_pose=start_pose)
         click.echo(f"replayed {replay_path}: {counts['rows']} readings from {counts['sips']} SIPs, "
                    f"{counts['bad_packets']} bad packets -> {out}", err=True)
         return
     if port is None:
         raise click.UsageError("give --port PORT (or --replay RAW)")
+    for path in (out, raw):  # before connecting to the robot, not once it is moving
+        if path is not None:
+            check_can_create(path)
     drive_obj = None
     if drive is not None:
         from ..sim.drive import load_drive
@@ -65,7 +75,7 @@ def record(port, baud, out, duration, drive, raw, replay_path, append, force):
         drive_obj = load_drive(drive)
     status = StatusLine(sys.stderr)
     recorder = Recorder(port, out, baud=int(baud), duration=duration, drive=drive_obj, raw=raw,
-                        append=append, force=force, status=status)
+                        append=append, force=force, status=status, start_pose=start_pose)
     summary = recorder.run()
     click.echo(f"record: {summary.rows} readings from {summary.sips} SIPs of {summary.robot or 'the robot'}, "
                f"{summary.bad_packets} bad packets, {summary.reconnects} reconnects, "

@@ -15,7 +15,7 @@ from ..resources import CONFIGS_DIR
 from ..sim.drive import load_drive
 from ..sim.experiment import simulate_run, true_map
 from ..sim.world import load_world
-from .common import one_line_errors
+from .common import make_dir, one_line_errors
 
 DEFAULT_WORLD = CONFIGS_DIR / "worlds" / "paper-room.yaml"
 DEFAULT_DRIVE = CONFIGS_DIR / "drives" / "uturn.yaml"
@@ -66,7 +66,7 @@ def simulate(world, drive, runs, seed, robot, out_dir, resolution, force):
     existing = [p for p in targets if p.exists()]
     if existing and not force:
         raise click.ClickException(f"{existing[0]} exists (use --force to overwrite)")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    make_dir(out_dir)
     if Path(world_path).resolve() != (out_dir / "world.yaml").resolve():
         shutil.copyfile(world_path, out_dir / "world.yaml")
     for k in range(1, runs + 1):

@@ -8,6 +8,29 @@ import numpy as np
 
 from ..errors import ParameterError
 
+MAX_CELLS = 50_000_000  # a float64 grid of this many cells is 400 MB; a sweep holds several
+MAX_COORDINATE_M = 1.0e4  # |x|, |y| of a pose or an echo end point: 10 km is no room
+
+
+def _check_cells(nx, ny) -> None:
+    """Refuse a grid of more than MAX_CELLS cells (``nx``, ``ny`` may be huge or infinite floats)."""
+    try:
+        too_large = float(nx) * float(ny) > MAX_CELLS
+    except OverflowError:  # an int beyond float range
+        too_large = True
+    if too_large:
+        raise ParameterError(f"grid of {_count(nx)} x {_count(ny)} cells is too large (at most {MAX_CELLS:,}): "
+                             "use a coarser resolution or a smaller size")
+
+
+def _count(value) -> str:
+    """A cell count for a message: ``120,000``, or ``1e+300`` when absurd."""
+    try:
+        value = float(value)
+    except OverflowError:
+        return "more than 1e308"
+    return f"{value:,.0f}" if value < 1e12 else f"{value:.3g}"
+
 
 @dataclass(frozen=True)
 class Grid:
@@ -28,6 +51,7 @@ class Grid:
             raise ParameterError(f"grid resolution must be > 0 metres (got {self.resolution})")
         if int(self.nx) != self.nx or int(self.ny) != self.ny or self.nx < 1 or self.ny < 1:
             raise ParameterError(f"grid size must be positive whole numbers (got {self.nx} x {self.ny})")
+        _check_cells(self.nx, self.ny)
         if not (np.isfinite(self.x0) and np.isfinite(self.y0)):
             raise ParameterError("grid origin must be finite")
 
@@ -62,8 +86,14 @@ def fit_grid(points_x_m: np.ndarray, points_y_m: np.ndarray, resolution: float,
 
     Given ``size`` and no ``origin``, the grid is centred on the points; given both,
     they are used as they are.
+
+    Raises
+    ------
+    ParameterError
+        A resolution that is not > 0, points that are not finite or beyond
+        ``MAX_COORDINATE_M``, or a grid of more than ``MAX_CELLS`` cells.
     """
-    if resolution is None or not resolution > 0:
+    if resolution is None or not (np.isfinite(resolution) and resolution > 0):
         raise ParameterError(f"grid resolution must be > 0 metres (got {resolution})")
     xs = np.asarray(points_x_m, dtype=float)
     ys = np.asarray(points_y_m, dtype=float)
@@ -71,10 +101,18 @@ def fit_grid(points_x_m: np.ndarray, points_y_m: np.ndarray, resolution: float,
         lo_x = hi_x = lo_y = hi_y = 0.0
     else:
         lo_x, hi_x, lo_y, hi_y = xs.min(), xs.max(), ys.min(), ys.max()
+        worst = float(np.max(np.abs([lo_x, hi_x, lo_y, hi_y])))  # NaN if any is NaN
+        if not np.isfinite(worst):
+            raise ParameterError("a pose or echo end point is not finite")
+        if worst > MAX_COORDINATE_M:
+            raise ParameterError(f"a pose or echo end point is at {worst:g} m from the origin "
+                                 f"(at most {MAX_COORDINATE_M:g} m)")
     if size is None:
-        nx = int(np.ceil((hi_x - lo_x) / resolution)) + 2 * margin_cells
-        ny = int(np.ceil((hi_y - lo_y) / resolution)) + 2 * margin_cells
-        nx, ny = max(nx, 1), max(ny, 1)
+        with np.errstate(over="ignore"):  # a tiny resolution gives inf, refused just below
+            nx_f = np.ceil((hi_x - lo_x) / resolution) + 2 * margin_cells
+            ny_f = np.ceil((hi_y - lo_y) / resolution) + 2 * margin_cells
+        _check_cells(max(float(nx_f), 1.0), max(float(ny_f), 1.0))  # before int(): a tiny resolution overflows
+        nx, ny = max(int(nx_f), 1), max(int(ny_f), 1)
     else:
         nx, ny = int(size[0]), int(size[1])
     if origin is None:

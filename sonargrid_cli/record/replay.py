@@ -127,8 +127,12 @@ def log_header(decoder: LogDecoder, source: str, **extra) -> dict:
     return header
 
 
-def replay(raw_path: str | Path, out_path: str | Path, append: bool = False) -> dict:
+def replay(raw_path: str | Path, out_path: str | Path, append: bool = False,
+           start_pose: tuple[float, float, float] | None = None) -> dict:
     """Decode a raw capture into a sonarlog at ``out_path``.
+
+    ``start_pose`` (x_m, y_m, th_deg of the robot's start in a world file's frame), when
+    given, goes into the new log's header.
 
     Returns
     -------
@@ -169,9 +173,11 @@ def replay(raw_path: str | Path, out_path: str | Path, append: bool = False) -> 
                 except ProtocolError as exc:
                     raise InputError(raw_path, str(exc)) from None
                 if writer is None and decoder.profile is not None:
-                    writer = SonarLogWriter(out_path, log_header(decoder, "record --replay",
-                                                                 port=header.get("port", ""),
-                                                                 raw=str(raw_path)), append=append)
+                    extra = {"port": header.get("port", ""), "raw": str(raw_path)}
+                    if start_pose is not None:
+                        extra["start_pose"] = [float(v) for v in start_pose]
+                    writer = SonarLogWriter(out_path, log_header(decoder, "record --replay", **extra),
+                                            append=append)
                 for row in got.rows:
                     writer.write(*row)
                     totals["rows"] += 1

@@ -110,13 +110,17 @@ class Recorder:
     append, force : bool
         Continue an existing log / overwrite it; without either an existing log is refused.
     status : StatusLine, optional
+    start_pose : (x_m, y_m, th_deg), optional
+        Where the robot started in a world file's frame; written to a new log's header as
+        ``start_pose``, which places a world-file truth in the log's (odometry) frame.
     opener : callable, optional
         Stand-in for ``serial.serial_for_url``.
     """
 
     def __init__(self, port: str, out, *, baud: int = 9600, duration: float | None = None,
                  drive=None, raw=None, append: bool = False, force: bool = False,
-                 status: StatusLine | None = None, opener=None, clock=time.monotonic):
+                 status: StatusLine | None = None, opener=None, clock=time.monotonic,
+                 start_pose: tuple[float, float, float] | None = None):
         if append and force:
             raise SonargridError("--append and --force exclude each other")
         self.port = port
@@ -128,6 +132,7 @@ class Recorder:
         self.append = append
         self.force = force
         self.status = status
+        self.start_pose = None if start_pose is None else [float(v) for v in start_pose]
         self.opener = opener
         self.clock = clock
         self.summary = RecordSummary()
@@ -283,10 +288,12 @@ class Recorder:
 
     def _ensure_writer(self) -> None:
         if self._writer is None:
-            self._writer = SonarLogWriter(
-                self.out, log_header(self._decoder, "record", port=self.port, baud=self.baud,
-                                     drive=(self.drive.path or self.drive.name) if self.drive else None),
-                append=self.append)
+            extra = {"port": self.port, "baud": self.baud,
+                     "drive": (self.drive.path or self.drive.name) if self.drive else None}
+            if self.start_pose is not None:
+                extra["start_pose"] = self.start_pose
+            self._writer = SonarLogWriter(self.out, log_header(self._decoder, "record", **extra),
+                                          append=self.append)
 
     def _driver_done(self) -> bool:
         d = self._driver

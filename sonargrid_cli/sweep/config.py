@@ -68,6 +68,7 @@ import yaml
 
 from sonargrid_cli.errors import InputError, ParameterError
 from sonargrid_cli.sweep.expressions import Expression, ExpressionError, parse_expression
+from sonargrid_cli.yamlfile import describe_yaml_error
 
 __all__ = [
     "MODELS",
@@ -834,10 +835,8 @@ def load_config(path: Path | str, *, check_files: bool = True) -> SweepConfig:
         root = yaml.compose(text, Loader=yaml.SafeLoader)
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise InputError(path, f"invalid YAML: {problem}",
-                         None if mark is None else mark.line + 1) from None
+        problem, line = describe_yaml_error(exc)  # one line: PyYAML's own text spans several
+        raise InputError(path, f"invalid YAML: {problem}", line) from None
     lines: dict[Key, int] = {}
     if root is not None:
         _node_lines(root, (), lines, ctx)

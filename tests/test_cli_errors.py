@@ -1,0 +1,300 @@
+"""Every CLI failure a user can cause is one line on stderr (``Error: ...``, exit 1, or 2 for
+usage), never ``internal error: ...`` or a traceback; and the log headers carry ``start_pose``."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from sonargrid_cli.cli import main
+from sonargrid_cli.cli.common import one_line_errors
+from sonargrid_cli.errors import InputError, ParameterError
+from sonargrid_cli.geometry import Grid, fit_grid
+from sonargrid_cli.geometry.grid import MAX_CELLS
+from sonargrid_cli.logs import load_robot, read_log, write_log
+from sonargrid_cli.logs.sonarlog import TornLineWarning
+from sonargrid_cli.resources import CONFIGS_DIR
+from sonargrid_cli.yamlfile import read_yaml_file
+
+from .synthetic import room_log
+
+AMIGO = load_robot("amigo-sh")  # 8 sonars, 0-5 used
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def one_line_error(result, *words, code=1) -> str:
+    """The error line of a failed command: exit ``code``, one line on stderr, no internal error."""
+    assert result.exit_code == code, (result.exit_code, result.output)
+    lines = result.stderr.strip().splitlines()
+    if code == 1:
+        assert len(lines) == 1, result.stderr
+    line = lines[-1]
+    assert line.startswith("Error: ") and "internal error" not in line and "Traceback" not in result.output
+    for w in words:
+        assert w in line, line
+    return line
+
+
+def small_log(path: Path, rows=None, **header) -> Path:
+    """A log of the amigo-sh with a few readings of sonars 0-5 (or ``rows``)."""
+    if rows is None:
+        rows = [(0.04 * (k + 1), 50.0 * k, 0.0, 0.0, k % 6, 1500.0) for k in range(12)]
+    frame = pd.DataFrame(rows, columns=["t_s", "x_mm", "y_mm", "th_deg", "sonar", "range_mm"])
+    write_log(path, {"sonargrid-log": 1, "robot": "amigo-sh", "sonars": [list(m) for m in AMIGO.sonars],
+                     "max_range_mm": 5000.0, **header}, frame)
+    return path
+
+
+@pytest.fixture
+def a_file(tmp_path):
+    path = tmp_path / "plain.txt"
+    path.write_text("a regular file\n")
+    return path
+
+
+# ---------------------------------------------------------------- 1. unwritable or impossible outputs
+
+def test_os_errors_become_one_line():
+    @one_line_errors
+    def renames():
+        raise FileNotFoundError(2, "No such file or directory", "/a/b", None, "/c/d")
+
+    @one_line_errors
+    def nameless():
+        raise PermissionError(13, "Permission denied")
+
+    @one_line_errors
+    def bare():
+        raise OSError("disk on fire")
+
+    import click
+
+    for body, text in ((renames, "/a/b -> /c/d: No such file or directory"),
+                       (nameless, "Permission denied"), (bare, "disk on fire")):
+        with pytest.raises(click.ClickException) as info:
+            body()
+        assert info.value.message == text
+
+
+@pytest.mark.parametrize("where", ["file", "file/sub", "/proc/x"])
+def test_sweep_out_unwritable(tmp_path, a_file, where):
+    out = {"file": a_file, "file/sub": a_file / "sub", "/proc/x": Path("/proc/x")}[where]
+    line = one_line_error(run("sweep", CONFIGS_DIR / "smoke.yaml", "--out", out))
+    assert str(a_file if where != "/proc/x" else out) in line
+
+
+def test_report_out_unwritable(tmp_path):
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "manifest.json").write_text("{}")
+    (run_dir / "config.yaml").write_text("model: proposed\n")
+    one_line_error(run("report", run_dir, "--out", "/proc/x"), "/proc/x")
+
+
+def test_simulate_out_unwritable(tmp_path, a_file):
+    one_line_error(run("simulate", "--runs", 1, "--out", "/proc/x"), "/proc/x")
+    one_line_error(run("simulate", "--runs", 1, "--out", a_file / "sub"),
+                   f"{a_file}: exists and is not a directory")
+
+
+@pytest.fixture(scope="module")
+def good_bag(tmp_path_factory):
+    from .test_import_rosbag import Messages, rosaria_run, stores, write_bag
+
+    store, name = stores()["ros1"]
+    m = Messages(store)
+    poses, clouds, _ = rosaria_run(m, np.asarray(load_robot("amigo").sonars), n_poses=11)
+    return write_bag(tmp_path_factory.mktemp("bag") / name, store, {
+        "/RosAria/pose": ("nav_msgs/msg/Odometry", poses),
+        "/RosAria/sonar": ("sensor_msgs/msg/PointCloud", clouds)})
+
+
+def test_import_out_unwritable(good_bag, a_file):
+    one_line_error(run("import", "rosbag", good_bag, "--robot", "amigo", "--out", "/proc/x.sonarlog"),
+                   "/proc/x.sonarlog")
+    line = one_line_error(run("import", "rosbag", good_bag, "--robot", "amigo", "--out", a_file / "x.sonarlog"),
+                          f"{a_file}: exists and is not a directory")
+    assert "File exists" not in line
+
+
+def test_record_out_and_raw_unwritable(tmp_path, a_file):
+    one_line_error(run("record", "--port", "loop://", "--out", "/proc/x.sonarlog"), "/proc/x.sonarlog")
+    one_line_error(run("record", "--port", "loop://", "--out", tmp_path / "r.sonarlog", "--raw", "/proc/x.raw"),
+                   "/proc/x.raw")
+    one_line_error(run("record", "--port", "loop://", "--out", a_file / "x.sonarlog"),
+                   f"{a_file}: exists and is not a directory")
+    assert not (tmp_path / "r.sonarlog").exists()
+
+
+# ---------------------------------------------------------------- 2. too large a grid
+
+def test_grid_cap():
+    Grid(0.1, 5000, 10000)  # exactly MAX_CELLS is fine
+    with pytest.raises(ParameterError, match=r"grid of 100,000 x 100,000 cells is too large \(at most 50,000,000\)"):
+        Grid(0.1, 100_000, 100_000)
+    with pytest.raises(ParameterError, match="too large"):
+        fit_grid([0.0, 100.0], [0.0, 100.0], 1e-300)
+    with pytest.raises(ParameterError, match="at most 10000 m"):
+        fit_grid([0.0, 1e300], [0.0, 0.0], 0.1)
+    with pytest.raises(ParameterError, match="not finite"):
+        fit_grid([0.0, 1.0], [0.0, np.nan], 0.1)
+    assert MAX_CELLS == 50_000_000
+
+
+def test_map_refuses_a_huge_grid(tmp_path):
+    log = small_log(tmp_path / "a.sonarlog")
+    one_line_error(run("map", log, "--size", "100000x100000"),
+                   "grid of 100,000 x 100,000 cells is too large (at most 50,000,000): use a coarser resolution")
+    one_line_error(run("map", log, "--resolution", "0.0001"), "cells is too large")
+
+
+# ---------------------------------------------------------------- 3. --npy / --png at exactly the path
+
+def test_map_writes_exactly_the_paths_given(tmp_path):
+    log = small_log(tmp_path / "a.sonarlog")
+    result = run("map", log, "--npy", tmp_path / "noext", "--png", tmp_path / "picture")
+    assert result.exit_code == 0, result.output
+    assert f"wrote {tmp_path / 'noext'}" in result.output
+    assert np.load(tmp_path / "noext").ndim == 2 and not (tmp_path / "noext.npy").exists()
+    assert (tmp_path / "picture").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (tmp_path / "picture.png").exists()
+    for option in ("--npy", "--png"):
+        line = one_line_error(run("map", log, option, tmp_path), str(tmp_path), "is a directory", code=2)
+        assert option in line
+    assert not (tmp_path.parent / f"{tmp_path.name}.npy").exists()
+
+
+# ---------------------------------------------------------------- 4. nothing to map
+
+def test_map_refuses_a_log_without_readings(tmp_path):
+    log = small_log(tmp_path / "a.sonarlog")
+    one_line_error(run("map", log, "--sonars", "7"), f"{log}: no readings (after selecting sonars 7)")
+    one_line_error(run("map", log, "--sonars", ""), "--sonars", code=2)
+    empty = small_log(tmp_path / "empty.sonarlog", rows=[])
+    one_line_error(run("map", empty), f"{empty}: no readings")
+
+
+# ---------------------------------------------------------------- 5. warnings are one line
+
+def test_torn_line_warning_is_one_line(tmp_path):
+    log = small_log(tmp_path / "torn.sonarlog")
+    with open(log, "a") as f:
+        f.write("0.6,10,0,0,1,15")  # no newline: a crash while appending
+    before = warnings.showwarning
+    result = run("map", log)
+    assert result.exit_code == 0, result.output
+    assert result.stderr.strip().splitlines() == [
+        f"warning: {log}:{len(log.read_text().splitlines())}: dropped a torn final line "
+        "(no newline: a crash while appending?)"]
+    assert warnings.showwarning is before  # restored for library use
+    with pytest.warns(TornLineWarning):
+        read_log(log)
+
+
+# ---------------------------------------------------------------- 6. start_pose in the header
+
+def test_import_rosbag_writes_start_pose(good_bag, tmp_path):
+    out = tmp_path / "run.sonarlog"
+    result = run("import", "rosbag", good_bag, "--robot", "amigo", "--out", out, "--start-pose", "1.5,-2,90")
+    assert result.exit_code == 0, result.output
+    assert read_log(out).header["start_pose"] == [1.5, -2.0, 90.0]
+    result = run("import", "rosbag", good_bag, "--robot", "amigo", "--out", out, "--force")
+    assert result.exit_code == 0 and "start_pose" not in read_log(out).header
+    one_line_error(run("import", "rosbag", good_bag, "--out", out, "--start-pose", "1,2"), "--start-pose", code=2)
+
+
+def _capture(path: Path) -> Path:
+    from sonargrid_cli import arcos
+    from sonargrid_cli.record.replay import RawWriter
+
+    w = RawWriter(path, "loop://")
+    w.event(0.0, "session", "0")
+    w.event(0.0, "open", "loop://")
+    data = arcos.encode_sync2_reply("r", "Pioneer", "amigo-sh")
+    for k in range(3):
+        data += arcos.encode_sip(arcos.Sip(x=100 * k, y=0, th=0, sonars=[(k, 1000 + k)]))
+    w.event(0.1, "rx", data)
+    w.close()
+    return path
+
+
+def test_record_replay_writes_start_pose(tmp_path):
+    raw = _capture(tmp_path / "a.raw")
+    out = tmp_path / "o.sonarlog"
+    result = run("record", "--replay", raw, "--out", out, "--start-pose", "1,2,-30")
+    assert result.exit_code == 0, result.output
+    log = read_log(out)
+    assert log.header["start_pose"] == [1.0, 2.0, -30.0] and len(log) == 3
+    one_line_error(run("record", "--replay", raw, "--out", out, "--append", "--start-pose", "1,2,0"),
+                   "--start-pose", code=2)
+    one_line_error(run("record", "--replay", raw, "--out", out, "--start-pose", "1,2,nan"), "--start-pose", code=2)
+
+
+def test_record_live_writes_start_pose(tmp_path):
+    from .test_record_live import RobotThread
+
+    robot = RobotThread("tcp")
+    try:
+        out = tmp_path / "live.sonarlog"
+        result = run("record", "--port", robot.url, "--out", out, "--duration", "1.2", "--start-pose", "1,2,0")
+    finally:
+        robot.stop()
+    assert result.exit_code == 0, result.output
+    assert read_log(out).header["start_pose"] == [1.0, 2.0, 0.0]
+
+
+def test_sim_robot_truth_has_start_pose(tmp_path):
+    truth = tmp_path / "truth.sonarlog"
+    result = run("sim-robot", "--tcp", "127.0.0.1:0", "--max-time", "0.2", "--truth", truth, "--start", "3,4,45")
+    assert result.exit_code == 0, result.output
+    assert read_log(truth).header["start_pose"] == [3.0, 4.0, 45.0]
+
+
+# ---------------------------------------------------------------- 7. a directory is not a world file
+
+def test_directory_is_not_a_world_or_drive(tmp_path):
+    one_line_error(run("simulate", tmp_path, "--out", tmp_path / "o"), f"{tmp_path}: is a directory, not a world file")
+    one_line_error(run("simulate", "--drive", tmp_path, "--out", tmp_path / "o"),
+                   f"{tmp_path}: is a directory, not a drive file")
+    with pytest.raises(InputError, match="no such robot file"):
+        read_yaml_file(tmp_path / "nope.yaml", "robot")
+
+
+# ---------------------------------------------------------------- 8. bad YAML is one line
+
+BAD_YAML = "name: t\nlogs: [a\n  b: c\n"
+
+
+def test_bad_config_yaml_is_one_line(tmp_path):
+    from sonargrid_cli.sweep.config import load_config
+
+    path = tmp_path / "bad.yaml"
+    path.write_text(BAD_YAML)
+    with pytest.raises(InputError) as info:
+        load_config(path)
+    assert str(info.value) == f"{path}:3: invalid YAML: expected ',' or ']', but got ':'"
+    one_line_error(run("sweep", path, "--out", tmp_path / "run"), f"{path}:3: invalid YAML")
+    run_dir = tmp_path / "run2"
+    run_dir.mkdir()
+    (run_dir / "manifest.json").write_text("{}")
+    (run_dir / "config.yaml").write_text(BAD_YAML)
+    one_line_error(run("report", run_dir, "--out", tmp_path / "report"), "config.yaml")
+
+
+# ---------------------------------------------------------------- 9. absurd coordinates
+
+def test_map_refuses_absurd_coordinates(tmp_path):
+    rows = [(0.04, 0.0, 0.0, 0.0, 0, 1500.0), (0.08, 1e300, 0.0, 0.0, 1, 1500.0)]
+    log = small_log(tmp_path / "far.sonarlog", rows=rows)
+    for extra in ([], ["--size", "10x10"]):
+        one_line_error(run("map", log, *extra), f"{log}: reading 2: x_mm = 1e+300 is beyond")
+    log = small_log(tmp_path / "long.sonarlog", rows=[(0.04, 0.0, 0.0, 0.0, 0, 1e300)])
+    one_line_error(run("map", log), f"{log}: reading 1: range_mm")

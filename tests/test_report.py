@@ -28,7 +28,8 @@ SECTIONS = ["1. The sensor models", "2. Standard against proposed (Figure 6)",
             "5. Against the true map: which measure finds good maps?", "6. Run facts"]
 FIGURES = ["fig2_standard_model", "fig3_standard_axis", "fig5_proposed_model", "proposed_profiles",
            "fig6_standard_vs_proposed", "fig7_vsdns_histogram", "fig8_vsdns_choices", "vsdns_tendencies",
-           "fig9_derivative_best", "fig10_agreement_best", "truth_best_and_picks", "truth_scatter"]
+           "fig9_derivative_best", "fig10_agreement_best", "truth_best_and_picks", "truth_scatter",
+           "truth_within_groups"]
 MEASURES = {"vsdns": False, "noise_mean": False, "agreement": True, "entropy": False, "half_agreement": True}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -128,13 +129,112 @@ def test_summary_numbers_equal_our_own(reported):
     assert summary["figure6"]["standard"]["params"]["beta"] == 15.0
 
 
-def test_verdict_follows_the_numbers(reported):
-    _, _, summary, _ = reported
-    from sonargrid_cli.report.truth_analysis import judge
+# The documented verdict rule (metrics.md, docs/paper-report), stated here independently of the code.
+GOOD_RHO, WEAK_RHO, GOOD_TOP, FAIR_TOP = 0.5, 0.2, 0.10, 0.25
 
-    for row in summary["truth"]["measures"]:
-        assert row["verdict"] == judge(row)
+
+def expected_verdict(frame, column, higher):
+    """Oriented Spearman, the pick's rank by true score and the verdict, computed from results.parquet."""
+    m = frame[column].to_numpy(dtype=float)
+    scores = frame["map_score"].to_numpy(dtype=float)
+    keep = np.isfinite(m) & np.isfinite(scores)
+    rho = stats.spearmanr(m[keep], scores[keep]).statistic * (1 if higher else -1)
+    pick = int(np.nanargmax(m) if higher else np.nanargmin(m))
+    scored = scores[np.isfinite(scores)]
+    rank = 1 + int(np.sum(scored > scores[pick]))  # 1 = the best map
+    top = rank / scored.size
+    if rho >= GOOD_RHO and top <= GOOD_TOP:
+        verdict = "finds good maps"
+    elif rho >= WEAK_RHO or top <= FAIR_TOP:
+        verdict = "partly"
+    else:
+        verdict = "does not find good maps"
+    return rho, rank, verdict
+
+
+def test_verdict_follows_the_numbers(reported):
+    _, _, summary, frame = reported
+    rows = {r["measure"]: r for r in summary["truth"]["measures"]}
+    assert set(rows) == set(MEASURES)
+    for column, higher in MEASURES.items():
+        rho, rank, verdict = expected_verdict(frame, column, higher)
+        row = rows[column]
+        assert row["spearman_oriented"] == pytest.approx(rho, abs=1e-12), column
+        assert row["picked_rank"] == rank and row["n_scored"] == len(frame), column
+        assert row["verdict"] == verdict, (column, rho, rank)
         assert row["name"] in summary["truth"]["verdict"]
+    assert summary["truth"]["thresholds"] == {"good_rho": GOOD_RHO, "weak_rho": WEAK_RHO, "good_top": GOOD_TOP,
+                                              "fair_top": FAIR_TOP, "confound_fraction": 0.5}
+
+
+def test_verdict_rule_on_made_up_rows(reported):
+    """The rule's edges, and the wording of the coverage caveat, on rows made up here."""
+    from sonargrid_cli.report.truth_analysis import confounded, judge, verdict_text
+
+    assert judge({"spearman_oriented": 0.5, "picked_top_fraction": 0.10}) == "finds good maps"
+    assert judge({"spearman_oriented": 0.49, "picked_top_fraction": 0.01}) == "partly"
+    assert judge({"spearman_oriented": 0.9, "picked_top_fraction": 0.11}) == "partly"
+    assert judge({"spearman_oriented": 0.19, "picked_top_fraction": 0.25}) == "partly"
+    assert judge({"spearman_oriented": 0.19, "picked_top_fraction": 0.26}) == "does not find good maps"
+    assert judge({"spearman_oriented": None, "picked_top_fraction": None}) == "does not find good maps"
+    assert confounded(0.69, 0.1) and confounded(0.3, 0.19) and confounded(0.9, 0.44)
+    assert not confounded(0.9, 0.86) and not confounded(0.69, 0.5) and not confounded(0.1, -0.3)
+    row = {"name": "derivative noise", "verdict": "finds good maps", "spearman_oriented": 0.69, "picked_rank": 5,
+           "n_scored": 1440, "partial_spearman_oriented": 0.1, "spearman_known_cells_oriented": -0.92,
+           "coverage_confounded": True,
+           "within_group": {"parameter": "p5", "median_oriented": 0.3, "min_oriented": 0.0, "max_oriented": 0.6}}
+    text = verdict_text([row])
+    assert ("derivative noise (rank correlation with the truth +0.69, but mostly because it prefers maps with "
+            "fewer known cells (partial +0.10); within groups of equal P5 from +0.00 to +0.60, median +0.30") in text
+    assert "Caution: unknown cells score 0" in text
+    clean = verdict_text([{**row, "partial_spearman_oriented": 0.6, "coverage_confounded": False,
+                           "within_group": {**row["within_group"], "min_oriented": 0.4}}])
+    assert "mostly because" not in clean and "partial +0.60; its pick" in clean and "Caution" not in clean
+
+
+def partial_by_lstsq(x, y, z):
+    """Rank all three, regress the ranks of z (with an intercept) out of those of x and y, correlate."""
+    rx, ry, rz = (stats.rankdata(v) for v in (x, y, z))
+    design = np.column_stack([np.ones_like(rz), rz])
+    ex = rx - design @ np.linalg.lstsq(design, rx, rcond=None)[0]
+    ey = ry - design @ np.linalg.lstsq(design, ry, rcond=None)[0]
+    return float(np.corrcoef(ex, ey)[0, 1])
+
+
+def test_coverage_confound_numbers_equal_our_own(reported):
+    _, out, summary, frame = reported
+    scores = frame["map_score"].to_numpy(dtype=float)
+    known = frame["known_cells"].to_numpy(dtype=float)
+    assert np.unique(known).size > 3  # the synthetic sweep's maps differ in coverage
+    truth = summary["truth"]
+    assert truth["control"]["column"] == "known_cells" and truth["control"]["group_parameter"] == "p5"
+    assert truth["control"]["map_score_spearman"] == pytest.approx(stats.spearmanr(known, scores).statistic,
+                                                                   abs=1e-12)
+    rows = {r["measure"]: r for r in truth["measures"]}
+    table = (out / "summary.md").read_text()
+    assert "partial (known cells controlled)" in table and "median within P5" in table
+    for column, higher in MEASURES.items():
+        sign = 1 if higher else -1
+        m = frame[column].to_numpy(dtype=float)
+        row = rows[column]
+        assert row["spearman_known_cells"] == pytest.approx(stats.spearmanr(m, known).statistic, abs=1e-12)
+        assert row["spearman_known_cells_oriented"] == pytest.approx(sign * row["spearman_known_cells"])
+        partial = partial_by_lstsq(m, scores, known)
+        assert row["partial_spearman"] == pytest.approx(partial, abs=1e-9), column
+        assert row["partial_spearman_oriented"] == pytest.approx(sign * partial, abs=1e-9)
+        within = []
+        for value in sorted(frame["p5"].unique()):
+            g = frame[frame["p5"] == value]
+            within.append(sign * stats.spearmanr(g[column], g["map_score"]).statistic)
+        w = row["within_group"]
+        assert w["parameter"] == "p5" and [g["value"] for g in w["groups"]] == sorted(frame["p5"].unique())
+        assert [g["spearman_oriented"] for g in w["groups"]] == pytest.approx(within, abs=1e-12)
+        assert w["median_oriented"] == pytest.approx(float(np.median(within)), abs=1e-12)
+        raw = row["spearman_oriented"]
+        flagged = raw >= 0.2 and (sign * partial < 0.5 * raw or sign * partial < 0.2)
+        assert row["coverage_confounded"] is flagged, column
+        assert (f"{row['name']} (rank correlation with the truth {raw:+.2f}, but mostly because" in truth["verdict"]) \
+            is flagged
 
 
 def test_incomplete_run_with_a_failed_point(reported, tmp_path):
@@ -177,7 +277,7 @@ def test_not_a_run_is_one_clear_line(tmp_path, make):
 
 
 def test_standard_model_optimum_is_over_its_own_parameters(tmp_path):
-    params = "  beta: [10, 20]\n  tolerance: [0.5, 1.0]\n  max_occupied: 0.98\n"
+    params = "  beta: [10, 20]\n  tolerance: [0.5, 1.0, 1.5]\n  max_occupied: 0.98\n"
     run_sweep(load_config(make_config(tmp_path, "standard", params, steps=30)), tmp_path / "run", progress=False)
     run = open_run(tmp_path / "run")
     tables = vsdns_tables(run, 14)
@@ -186,6 +286,23 @@ def test_standard_model_optimum_is_over_its_own_parameters(tmp_path):
     i_min = int(np.nanargmin(frame["vsdns"]))
     assert tables["choices"]["minimum"]["params"]["beta"] == frame["beta"].iloc[i_min]
     assert run.free_parameters == ("beta", "tolerance")
+    from sonargrid_cli.report.truth_analysis import truth_analysis
+
+    analysis = truth_analysis(run)  # within-group Spearman over the standard model's cone width
+    assert analysis["control"]["group_parameter"] == "beta"
+    for row in analysis["measures"]:
+        w = row["within_group"]
+        assert w["parameter"] == "beta" and [g["value"] for g in w["groups"]] == [10.0, 20.0]
+        assert all(g["n"] == 3 for g in w["groups"])
+        sign = 1 if row["higher_is_better"] else -1
+        expect = []
+        for beta in (10, 20):
+            g = frame[frame["beta"] == beta]
+            rho = stats.spearmanr(g[row["measure"]], g["map_score"]).statistic
+            expect.append(None if np.isnan(rho) else sign * rho)
+        got = [g["spearman_oriented"] for g in w["groups"]]
+        assert [e is None for e in expect] == [x is None for x in got]
+        assert [x for x in got if x is not None] == pytest.approx([e for e in expect if e is not None], abs=1e-12)
 
 
 def _chromium():

@@ -25,7 +25,7 @@ from .html import render_html
 from .markdown import render_markdown
 from .run import PARAMETER_LABELS, MapSource, Run, open_run
 from .tables import best_by, params_text, tendencies, tendency_sentence, vsdns_tables
-from .truth_analysis import truth_analysis
+from .truth_analysis import CONFOUND_FRACTION, GOOD_RHO, WEAK_RHO, truth_analysis
 
 #: Figure 6's common parameters (the paper's section 4).
 FIG6_STANDARD = {"beta": 15.0, "tolerance": 1.0, "max_occupied": 0.98}
@@ -296,11 +296,14 @@ class _Builder:
                                                    panel_inches=3.6),
                          "The true map, the truly best map of the sweep, and beside them the map each ground-free "
                          "measure picks, with its true score and its rank by true score (#1 = best)."))
+        coloured = "known_cells" in run.results
         s.add(Figure(figures_sweep.scatter_figure(run.results, analysis["measures"], best["point"],
                                                   self.fig("truth_scatter")),
                      "Each ground-free measure (x) against the true map score (y) over the sweep; the red star is "
                      "the set the measure picks, the green ring the truly best map. A measure that finds good maps "
-                     "puts its star on the ring."))
+                     "puts its star on the ring."
+                     + (" Dots are coloured by the map's number of known cells (not 0.5): a measure whose "
+                        "colours run along its x axis sorts the maps by coverage." if coloured else "")))
         rows = []
         for m in analysis["measures"]:
             others = m["oriented_spearman_other_truths"]
@@ -314,6 +317,7 @@ class _Builder:
                     "the pick's rank by true score, and the verdict.",
                     ("measure", "better", "Spearman", "oriented", "vs Baron", "vs F1", "pick", "pick score",
                      "best score", "regret", "pick rank", "verdict"), tuple(rows)))
+        self.coverage_blocks(s, analysis)
         vs = self.summary.get("vsdns")
         if vs:
             names = {"histogram": "lowest-bin mean", "minimum": "VSDNS minimum", "mean": "nearest mean VSDNS"}
@@ -325,6 +329,54 @@ class _Builder:
                    f"{best['median_map_score']:.1f} and the worst {best['worst_map_score']:.1f}."))
         self.summary["truth"] = analysis
         return s
+
+    def coverage_blocks(self, s: Section, analysis: dict) -> None:
+        """The coverage confound: each measure against known_cells, partial and within-group Spearman."""
+        control = analysis.get("control")
+        if control is None:
+            s.add(Text("The results have no known_cells column (a sweep made before it was recorded), so the "
+                       "coverage confound cannot be checked here; rerun the sweep with --new."))
+            return
+        group = control.get("group_parameter")
+        label = _label(group) if group else None
+        rho_k = control["map_score_spearman"]
+        s.add(Text(
+            "Coverage, a confound. A cell left unknown (0.5) scores 0 in the map score while a known cell scores "
+            "between about -19 (p clipped at 1e-6) and 1, so maps with fewer known cells tend to score higher whatever their quality "
+            f"(here the map score's Spearman with the number of known cells is "
+            f"{'n/a' if rho_k is None else f'{rho_k:+.2f}'}; known cells range from {control['min']:.0f} to "
+            f"{control['max']:.0f}). A measure that merely prefers sparse maps then correlates with the truth. "
+            "The table gives each measure's Spearman with the number of known cells (raw, and oriented: + means "
+            "the measure prefers maps with more known cells), its partial Spearman with the map score controlling "
+            "for the number of known cells (the ranks of the measure and of the map score are each regressed "
+            "linearly, with an intercept, on the ranks of known_cells, and the residuals correlated; oriented), "
+            + (f"and the median, minimum and maximum over the groups of equal {label} (the cone width, which "
+               "decides most of the coverage) of the oriented Spearman with the map score within the group. "
+               if group else "")
+            + f"A measure whose partial correlation falls below {CONFOUND_FRACTION:g} of its raw one, or below "
+            f"{WEAK_RHO:g}, is flagged: it finds good maps mostly through coverage."))
+        rows = []
+        for m in analysis["measures"]:
+            w = m.get("within_group") or {}
+            rows.append((m["name"], m["spearman_oriented"], m.get("spearman_known_cells"),
+                         m.get("spearman_known_cells_oriented"), m.get("partial_spearman_oriented"),
+                         w.get("median_oriented"), w.get("min_oriented"), w.get("max_oriented"),
+                         "mostly coverage" if m.get("coverage_confounded") else "no"))
+        s.add(Table("Each measure and coverage: oriented Spearman with the map score; Spearman with the number "
+                    "of known cells (raw, oriented); the partial Spearman with the map score, known cells "
+                    "controlled (oriented)"
+                    + (f"; the within-{label}-group oriented Spearman (median, min, max)" if group else "")
+                    + "; and whether the measure is flagged.",
+                    ("measure", "vs map score", "vs known cells", "vs known cells (oriented)",
+                     "partial (known cells controlled)", f"median within {label}", f"min within {label}",
+                     f"max within {label}", "coverage confound"), tuple(rows)))
+        if group and any((m.get("within_group") or {}).get("n_groups") for m in analysis["measures"]):
+            s.add(Figure(figures_sweep.within_groups_figure(analysis["measures"], label,
+                                                            self.fig("truth_within_groups"), (WEAK_RHO, GOOD_RHO)),
+                         f"Each measure's oriented Spearman with the true map score within each group of equal "
+                         f"{label} (the cone width): with the width, and so most of the coverage, held fixed, "
+                         "does the measure still rank the maps like the truth? The dashed lines mark "
+                         f"{WEAK_RHO:g} and {GOOD_RHO:g}."))
 
     def facts_section(self) -> Section:
         s = Section("facts", "6. Run facts")

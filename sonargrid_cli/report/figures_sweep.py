@@ -131,26 +131,70 @@ def scatter_figure(frame, measures: list[dict], best_point: int, path: Path) -> 
     n = len(measures)
     ncols = min(n, 3)
     nrows = math.ceil(n / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.5 * ncols, 3.7 * nrows), dpi=DPI, squeeze=False)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.8 * ncols, 4.0 * nrows), dpi=DPI, squeeze=False)
     y = frame["map_score"].to_numpy(dtype=float)
     points = frame["point"].to_numpy()
     best = np.flatnonzero(points == best_point)
+    known = frame["known_cells"].to_numpy(dtype=float) if "known_cells" in frame else None
+    dots = None
     for ax, m in zip(axes.flat, measures):
         x = frame[m["measure"]].to_numpy(dtype=float)
-        ax.scatter(x, y, s=9, color="tab:blue", alpha=0.55, lw=0)
+        if known is None:
+            ax.scatter(x, y, s=9, color="tab:blue", alpha=0.55, lw=0)
+        else:
+            dots = ax.scatter(x, y, s=9, c=known, cmap="viridis", alpha=0.7, lw=0)
         pick = np.flatnonzero(points == m["picked_point"])
         ax.scatter(x[best], y[best], s=90, facecolor="none", edgecolor="tab:green", lw=2, label="truly best map")
         ax.scatter(x[pick], y[pick], s=110, marker="*", color="tab:red", label="the measure's pick")
         rho = m["spearman"]
         better = "higher" if m["higher_is_better"] else "lower"
         rho_s = "n/a" if rho is None else f"{rho:+.2f}"
-        ax.set_title(f"{m['name']} ({better} is better)\nSpearman {rho_s}, pick #{m['picked_rank']} "
-                     f"of {m['n_scored']}: {m['verdict']}", fontsize=9)
+        part = m.get("partial_spearman")
+        part_s = "" if part is None else f" (partial {part:+.2f})"
+        ax.set_title(f"{m['name']} ({better} is better)\nSpearman {rho_s}{part_s}, pick #{m['picked_rank']} "
+                     f"of {m['n_scored']}\n{m['verdict']}", fontsize=9)
         ax.set_xlabel(m["measure"])
-        ax.set_ylabel("true map score (higher is better)")
+        ax.set_ylabel("true map score (higher better)", fontsize=9)
     for ax in list(axes.flat)[n:]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="best")
+    spare = list(axes.flat)[n:]
+    if dots is not None and spare:  # the colour bar in the first empty panel
+        fig.tight_layout()
+        box = spare[0].get_position()
+        cax = fig.add_axes((box.x0 + 0.1 * box.width, box.y0 + 0.1 * box.height, 0.07 * box.width, 0.8 * box.height))
+        fig.colorbar(dots, cax=cax, label="known cells (not 0.5) of the map")
+    elif dots is not None:
+        width = fig.get_figwidth()
+        fig.tight_layout(rect=(0, 0, 1 - 1.1 / width, 1))
+        cax = fig.add_axes((1 - 0.95 / width, 0.15, 0.16 / width, 0.7))
+        fig.colorbar(dots, cax=cax, label="known cells (not 0.5) of the map")
+    else:
+        fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+
+
+def within_groups_figure(measures: list[dict], label: str, path: Path,
+                         levels: tuple[float, ...] = (0.2, 0.5)) -> Path:
+    """Each measure's oriented Spearman with the true score within each group of the cone-width parameter."""
+    fig, ax = plt.subplots(figsize=(8, 4.4), dpi=DPI)
+    for m in measures:
+        w = m.get("within_group") or {}
+        groups = [g for g in w.get("groups", []) if g["spearman_oriented"] is not None]
+        if not groups:
+            continue
+        ax.plot([g["value"] for g in groups], [g["spearman_oriented"] for g in groups], "o-", ms=4, lw=1.4,
+                label=f"{m['name']} (median {w['median_oriented']:+.2f}; all maps {m['spearman_oriented']:+.2f})")
+    for level in levels:
+        ax.axhline(level, color="0.5", lw=0.8, ls="--")
+    ax.axhline(0, color="0.2", lw=0.8)
+    ax.set_ylim(-1.05, 1.05)
+    ax.set_xlabel(f"{label} (the group)")
+    ax.set_ylabel("oriented Spearman with the true map score\nwithin the group (+1 perfect)")
+    ax.set_title(f"Ranking the maps with {label} held fixed", fontsize=10)
+    ax.legend(fontsize=7, loc="lower left")
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)

@@ -185,10 +185,15 @@ def test_bad_config_is_one_line(tmp_path):
 
 
 def _sweep_process(cfg_path, out, *extra):
+    """The sweep in its own process group; its output goes to a file (a pipe nobody reads could fill)."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    return subprocess.Popen([sys.executable, "-m", "sonargrid_cli", "sweep", str(cfg_path), "--out", str(out),
+    log = open(Path(out).parent / f"{Path(out).name}.stderr", "ab")
+    proc = subprocess.Popen([sys.executable, "-m", "sonargrid_cli", "sweep", str(cfg_path), "--out", str(out),
                              "-q", "--jobs", "1", "--task-size", "2", *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
+                            stdout=subprocess.DEVNULL, stderr=log, env=env, start_new_session=True)
+    log.close()
+    proc.output = lambda: (Path(out).parent / f"{Path(out).name}.stderr").read_text()
+    return proc
 
 
 def _wait_for_chunks(out: Path, n: int, proc, timeout=120):
@@ -197,7 +202,7 @@ def _wait_for_chunks(out: Path, n: int, proc, timeout=120):
         if len(list((out / "chunks").glob("chunk-*.parquet"))) >= n:
             return
         if proc.poll() is not None:
-            pytest.fail(f"sweep ended early: {proc.stderr.read().decode()}")
+            pytest.fail(f"sweep ended early: {proc.output()}")
         time.sleep(0.05)
     pytest.fail("no chunks appeared")
 
@@ -212,12 +217,12 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, finished, sig)
     os.killpg(proc.pid, sig)
     proc.wait(timeout=60)
     if sig == signal.SIGINT:
-        assert proc.returncode == 130, proc.stderr.read().decode()
+        assert proc.returncode == 130, proc.output()
     partial = {int(p) for c in (out / "chunks").glob("chunk-*.parquet")
                for p in pd.read_parquet(c)["point"]}
     assert 0 < len(partial) < 96, "the kill came too late to test a resume"
     proc = _sweep_process(cfg_path, out)
-    assert proc.wait(timeout=300) == 0, proc.stderr.read().decode()
+    assert proc.wait(timeout=300) == 0, proc.output()
     frame = pd.read_parquet(out / "results.parquet")
     assert frame["point"].tolist() == list(range(96))
     fresh = run_sweep(load_config(cfg_path), tmp_path / "fresh", progress=False)

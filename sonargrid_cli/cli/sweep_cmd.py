@@ -12,6 +12,7 @@ from .common import one_line_errors
 DEFAULT_CONFIG = CONFIGS_DIR / "paper.yaml"
 EXIT_SOME_FAILED = 3
 EXIT_INTERRUPTED = 130
+INTERRUPTED = "interrupted: run the same command again to finish the remaining points"
 
 
 @click.command("sweep")
@@ -51,13 +52,17 @@ def sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_s
         click.echo(points.head(5).to_string())
         click.echo(f"points: {len(points)}")
         return
-    outcome = run_sweep(cfg, out, jobs, backend, scheduler, save_maps, new, progress=not quiet,
-                        task_size=task_size)
+    try:
+        outcome = run_sweep(cfg, out, jobs, backend, scheduler, save_maps, new, progress=not quiet,
+                            task_size=task_size)
+    except KeyboardInterrupt:  # stopped while opening the run: nothing to report but how to go on
+        click.echo(INTERRUPTED, err=True)
+        raise SystemExit(EXIT_INTERRUPTED) from None
     click.echo(f"{outcome.run_dir}: {outcome.n_done} of {outcome.n_points} points done "
                f"({outcome.n_computed} now, {outcome.wall_s:.1f} s), {outcome.n_failed} failed; "
                f"results in {outcome.run_dir / 'results.parquet'}")
     if outcome.interrupted:
-        click.echo("interrupted: run the same command again to finish the remaining points", err=True)
+        click.echo(INTERRUPTED, err=True)
         raise SystemExit(EXIT_INTERRUPTED)
     if outcome.n_failed:
         click.echo(f"{outcome.n_failed} points failed: see the 'error' column", err=True)

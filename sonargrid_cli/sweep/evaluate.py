@@ -35,20 +35,24 @@ class Task:
     threshold: float
     window: tuple[int, int]
     keep_maps: bool
+    build: str = ""  # which build of the tables: a directory rebuilt by a later sweep is a new build
 
 
-_TABLES: dict[str, GeometryTable] = {}  # per worker process: load each table once
+# Per worker process: each table is loaded once per build. Workers outlive a sweep
+# (loky reuses them), and a later sweep may install new tables at the same path.
+_TABLES: dict[str, tuple[str, GeometryTable]] = {}
 
 
-def _table(directory: str) -> GeometryTable:
-    if directory not in _TABLES:
-        _TABLES[directory] = GeometryTable.load(directory, mmap=True)
-    return _TABLES[directory]
+def _table(directory: str, build: str) -> GeometryTable:
+    cached = _TABLES.get(directory)
+    if cached is None or cached[0] != build:
+        _TABLES[directory] = (build, GeometryTable.load(directory, mmap=True))
+    return _TABLES[directory][1]
 
 
 def run_task(task: Task):
     """Evaluate a batch; returns (rows, maps or None). A point that fails records its error."""
-    tables = {key: _table(d) for key, d in task.table_dirs.items()}
+    tables = {key: _table(d, task.build) for key, d in task.table_dirs.items()}
     truth = None if task.truth_path is None else np.load(task.truth_path, mmap_mode="r")
     rows, maps = [], []
     for point, values in zip(task.points, task.values):

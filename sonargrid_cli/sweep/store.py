@@ -5,6 +5,13 @@ Layout of ``runs/<name>/``: ``config.yaml`` (the resolved config), ``manifest.js
 finish, each written atomically), ``results.parquet`` (all chunks, one row per point),
 ``tables/`` (geometry tables for the workers), ``truth.npy`` and, with ``--save-maps``,
 ``maps.npy``. A chunk on disk is a finished batch: a rerun skips its points.
+
+Crash safety: every file is written to a temporary name and renamed into place, and
+``manifest.json`` (status ``preparing``) is written first, when the run is opened, so
+a run stopped at any moment (even by SIGKILL) is resumed by the same command or
+cleared by ``--new``. ``.lock`` is held (``flock``) while a sweep runs, so two sweeps
+never share a directory. A chunk that cannot be read is moved aside to
+``chunks/corrupt-<name>`` with a warning, and its points are computed again.
 """
 
 from __future__ import annotations
@@ -13,7 +20,9 @@ import hashlib
 import json
 import os
 import platform
+import shutil
 import uuid
+import warnings
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -21,10 +30,26 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from ..errors import InputError
+from ..errors import InputError, SonargridError
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: no lock
+    fcntl = None
 
 RESULTS = "results.parquet"
 MANIFEST = "manifest.json"
+LOCK = ".lock"
+FORMAT = 1  # the run directory's layout version, the manifest's "sonargrid" key
+TABLES_TMP = ".tables-"  # prefix of tables being built (see RunStore.new_table_dir)
+
+
+class RunBusyError(SonargridError):
+    """Another sweep holds the run directory's lock."""
+
+
+class CorruptChunkWarning(UserWarning):
+    """A result chunk could not be read; it was moved aside and its points will be recomputed."""
 
 
 def file_hash(path: Path) -> str:
@@ -57,6 +82,11 @@ def _atomic_write(path: Path, write) -> None:
             tmp.unlink()
 
 
+def _save_npy(path: Path, array: np.ndarray) -> None:
+    with open(path, "wb") as f:  # a file object: np.save would add ".npy" to a temporary name
+        np.save(f, array)
+
+
 def machine() -> dict:
     return {"node": platform.node(), "machine": platform.machine(), "system": platform.system(),
             "python": platform.python_version(), "cpus": os.cpu_count()}
@@ -74,8 +104,17 @@ def versions() -> dict:
     return out
 
 
+def is_run_manifest(manifest) -> bool:
+    """A sonargrid manifest: has the ``sonargrid`` format key, or (older runs) a fingerprint."""
+    return isinstance(manifest, dict) and ("sonargrid" in manifest or isinstance(manifest.get("fingerprint"), dict))
+
+
 class RunStore:
-    """Reads and writes one run directory."""
+    """Reads and writes one run directory.
+
+    :meth:`open` takes the directory's lock; :meth:`close` (or leaving a ``with``
+    block) releases it.
+    """
 
     def __init__(self, run_dir: str | Path):
         self.dir = Path(run_dir)
@@ -85,38 +124,118 @@ class RunStore:
         self.maps_path = self.dir / "maps.npy"
         self.manifest_path = self.dir / MANIFEST
         self.results_path = self.dir / RESULTS
+        self.lock_path = self.dir / LOCK
+        self._lock = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
     # -------------------------------------------------------------- opening
     def open(self, fingerprint: dict, new: bool, save_maps: bool) -> dict:
         """Start or resume: refuse a directory made from another config or other logs.
 
-        Returns the manifest to continue.
+        Takes the lock, clears what a killed run left half-written, and writes the
+        manifest (status ``preparing``) before anything else. Returns the manifest to
+        continue.
         """
-        if new and self.dir.exists():
+        self._refuse_foreign(new)  # before creating .lock in someone else's directory
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self._acquire()
+        try:
+            return self._open_locked(fingerprint, new, save_maps)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open_locked(self, fingerprint: dict, new: bool, save_maps: bool) -> dict:
+        self._refuse_foreign(new)  # again, now that no other sweep can change the directory
+        if new:
             self._clear()
+        self._remove_temporaries()
         if self.manifest_path.exists():
             manifest = self.read_manifest()
             old = manifest.get("fingerprint", {})
             if old != fingerprint:
-                what = "config" if old.get("config") != fingerprint["config"] else "logs"
-                raise InputError(self.dir, f"this run was made with a different {what}; "
-                                 "use --new to start it over, or --out for another directory")
+                raise InputError(self.dir, _difference(old, fingerprint))
             if save_maps and not manifest.get("save_maps") and self.done_points():
                 raise InputError(self.dir, "this run was started without --save-maps; use --new to start over")
+            manifest["sonargrid"] = FORMAT
             manifest["save_maps"] = manifest.get("save_maps") or save_maps
             manifest["resumed"] = manifest.get("resumed", 0) + 1
-            return manifest
-        if self.dir.exists() and any(self.dir.iterdir()):
-            raise InputError(self.dir, "exists and is not a sonargrid run; choose another --out or empty it")
-        self.chunks.mkdir(parents=True, exist_ok=True)
-        return {"fingerprint": fingerprint, "save_maps": save_maps, "started": now(), "resumed": 0}
+        else:
+            manifest = {"sonargrid": FORMAT, "fingerprint": fingerprint, "save_maps": save_maps,
+                        "started": now(), "resumed": 0}
+        manifest["status"] = "preparing"
+        manifest.pop("error", None)  # why an earlier attempt failed
+        self.write_manifest(manifest)
+        self.chunks.mkdir(exist_ok=True)
+        return manifest
+
+    def close(self) -> None:
+        """Release the lock (idempotent)."""
+        if self._lock is not None:
+            self._lock.close()  # closing the file releases the flock
+            self._lock = None
+
+    def _acquire(self) -> None:
+        if self._lock is not None:
+            return
+        handle = open(self.lock_path, "a+")
+        if fcntl is not None:
+            try:
+                fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:  # BlockingIOError: held by another process (or another RunStore)
+                handle.close()
+                raise RunBusyError(f"another sweep is running in {self.dir}") from None
+        self._lock = handle
+
+    def _contents(self) -> list[Path]:
+        """What the directory holds, besides the lock file."""
+        if not self.dir.is_dir():
+            return []
+        return [p for p in self.dir.iterdir() if p.name != LOCK]
+
+    def _refuse_foreign(self, new: bool) -> None:
+        """Refuse (one line) a non-empty directory that is not a sonargrid run."""
+        if not self._contents():
+            return
+        if not self.manifest_path.exists():
+            reason = "no manifest.json"
+        else:
+            try:
+                manifest = json.loads(self.manifest_path.read_text())
+            except (OSError, ValueError) as exc:
+                reason = f"unreadable manifest.json: {exc}"
+            else:
+                if is_run_manifest(manifest):
+                    return
+                reason = "its manifest.json is not a sonargrid manifest"
+        if new:
+            raise InputError(self.dir, f"--new would delete a directory that is not a sonargrid run ({reason})")
+        raise InputError(self.dir, f"exists and is not a sonargrid run ({reason}); "
+                         "choose another --out or empty it")
 
     def _clear(self) -> None:
-        import shutil
+        """Delete the run's files (the caller checked it is a run), keeping the held lock file."""
+        for path in self._contents():
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
 
-        if not (self.manifest_path.exists() or not any(self.dir.iterdir())):
-            raise InputError(self.dir, "--new would delete a directory that is not a sonargrid run")
-        shutil.rmtree(self.dir)
+    def _remove_temporaries(self) -> None:
+        """What a killed sweep left half-written: ``.*.tmp`` files and tables being built."""
+        for folder in (self.dir, self.chunks):
+            if not folder.is_dir():
+                continue
+            for path in folder.iterdir():
+                if path.name.startswith(TABLES_TMP) and path.is_dir():
+                    shutil.rmtree(path, ignore_errors=True)
+                elif path.name.startswith(".") and path.name.endswith(".tmp") and path.is_file():
+                    path.unlink()
 
     # -------------------------------------------------------------- metadata
     def read_manifest(self) -> dict:
@@ -132,11 +251,56 @@ class RunStore:
     def write_config(self, resolved: dict) -> None:
         _atomic_write(self.dir / "config.yaml", lambda p: p.write_text(yaml.safe_dump(resolved, sort_keys=False)))
 
+    def write_truth(self, truth: np.ndarray) -> None:
+        _atomic_write(self.truth_path, lambda p: _save_npy(p, truth))
+
+    # -------------------------------------------------------------- tables
+    def new_table_dir(self) -> Path:
+        """A fresh directory to build the tables in; :meth:`install_tables` moves it to ``tables/``."""
+        path = self.dir / f"{TABLES_TMP}{uuid.uuid4().hex}.tmp"
+        path.mkdir()
+        return path
+
+    def install_tables(self, built: Path) -> None:
+        """Put freshly built tables in place of the old ones, never writing into files in use."""
+        old = None
+        if self.tables.exists():
+            old = self.dir / f"{TABLES_TMP}old-{uuid.uuid4().hex}.tmp"
+            os.replace(self.tables, old)
+        os.replace(built, self.tables)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+
     # -------------------------------------------------------------- results
+    def _chunk_paths(self) -> list[Path]:
+        return sorted(self.chunks.glob("chunk-*.parquet"))
+
+    def _read_chunk(self, path: Path, columns=None) -> pd.DataFrame | None:
+        """A chunk's rows; None (after moving it aside, with a warning) if it cannot be read."""
+        try:
+            frame = pd.read_parquet(path, columns=columns)
+            if "point" not in frame.columns:
+                raise ValueError("no 'point' column")
+            return frame
+        except Exception as exc:  # pyarrow's errors are not all OSError/ValueError
+            detail = str(exc).splitlines()[0] if str(exc) else ""
+            aside = path.with_name(f"corrupt-{path.name}")
+            try:
+                os.replace(path, aside)
+            except OSError:
+                raise InputError(path, f"unreadable result chunk ({type(exc).__name__}: {detail}); "
+                                 "delete it to recompute its points") from None
+            warnings.warn(f"{path}: unreadable result chunk ({type(exc).__name__}: {detail}); "
+                          f"moved it to {aside.name}, its points will be computed again",
+                          CorruptChunkWarning, stacklevel=3)
+            return None
+
     def done_points(self) -> set[int]:
         done: set[int] = set()
-        for chunk in sorted(self.chunks.glob("chunk-*.parquet")):
-            done.update(pd.read_parquet(chunk, columns=["point"])["point"].tolist())
+        for chunk in self._chunk_paths():
+            frame = self._read_chunk(chunk, columns=["point"])
+            if frame is not None:
+                done.update(frame["point"].tolist())
         return done
 
     def write_chunk(self, rows: list[dict]) -> Path:
@@ -148,7 +312,7 @@ class RunStore:
 
     def consolidate(self, points: pd.DataFrame) -> pd.DataFrame:
         """All chunks as one table, one row per point, in point order: ``results.parquet``."""
-        parts = [pd.read_parquet(c) for c in sorted(self.chunks.glob("chunk-*.parquet"))]
+        parts = [part for part in (self._read_chunk(c) for c in self._chunk_paths()) if part is not None]
         if parts:
             frame = pd.concat([p for p in parts if len(p)], ignore_index=True)
             frame = frame.drop_duplicates("point").sort_values("point").reset_index(drop=True)
@@ -160,11 +324,31 @@ class RunStore:
     # -------------------------------------------------------------- maps
     def maps(self, n_points: int, shape: tuple[int, int]) -> np.memmap:
         """The memory-mapped stack of maps, shape (points, ny, nx), float32; NaN until built."""
-        if self.maps_path.exists():
-            maps = np.load(self.maps_path, mmap_mode="r+")
-            if maps.shape != (n_points, *shape):
-                raise InputError(self.maps_path, f"has shape {maps.shape}, expected {(n_points, *shape)}")
-            return maps
-        maps = np.lib.format.open_memmap(self.maps_path, mode="w+", dtype=np.float32, shape=(n_points, *shape))
-        maps[:] = np.nan
+        if not self.maps_path.exists():  # created full of NaN under a temporary name, then renamed
+            def create(tmp):
+                fresh = np.lib.format.open_memmap(tmp, mode="w+", dtype=np.float32, shape=(n_points, *shape))
+                fresh[:] = np.nan
+                fresh.flush()
+                del fresh
+
+            _atomic_write(self.maps_path, create)
+        maps = np.load(self.maps_path, mmap_mode="r+")
+        if maps.shape != (n_points, *shape):
+            raise InputError(self.maps_path, f"has shape {maps.shape}, expected {(n_points, *shape)}")
         return maps
+
+
+def _difference(old: dict, new: dict) -> str:
+    """Why a run directory's fingerprint refuses this sweep, with what to do."""
+    advice = "use --new to start it over, or --out for another directory"
+    if old.get("version") != new.get("version"):
+        made = f"sonargrid {old['version']}" if old.get("version") else "an older sonargrid"
+        return f"this run was made with {made}, this is {new.get('version')}: the version changed; {advice}"
+    if old.get("config") != new.get("config"):
+        what = "config"
+    elif old.get("logs") == new.get("logs"):
+        what = "truth raster .yaml"
+    else:
+        what = "logs"
+    return f"this run was made with a different {what}; {advice}"
+

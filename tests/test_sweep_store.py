@@ -1,0 +1,288 @@
+"""The run directory under stress: interrupts and errors in prepare, --new, the lock, the
+fingerprint, corrupt chunks, leftovers of a kill."""
+
+import fcntl
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+import sonargrid_cli
+from sonargrid_cli import __version__
+from sonargrid_cli.cli import main
+from sonargrid_cli.sweep import load_config, runner
+from sonargrid_cli.sweep import store as run_store
+
+from .test_sweep_run import make_config
+
+INTERRUPTED = "interrupted: run the same command again to finish the remaining points"
+
+
+def sweep(cfg_path: Path, out: Path, *extra):
+    return CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(out), "-q", *extra])
+
+
+def manifest(out: Path) -> dict:
+    return json.loads((out / "manifest.json").read_text())
+
+
+def assert_complete(out: Path, n=24):
+    frame = pd.read_parquet(out / "results.parquet")
+    assert frame["point"].tolist() == list(range(n))  # every point, once
+    assert frame["error"].isna().all()
+    assert manifest(out)["status"] == "complete"
+    return frame
+
+
+@pytest.fixture(scope="module")
+def done_run(tmp_path_factory):
+    """A directory with a config, its logs and a complete run of it in ``run/``."""
+    d = tmp_path_factory.mktemp("done")
+    cfg_path = make_config(d)
+    result = sweep(cfg_path, d / "run")
+    assert result.exit_code == 0, result.output
+    return d
+
+
+@pytest.fixture
+def copy_of_done(done_run, tmp_path):
+    """A private copy of ``done_run``: (config path, run directory)."""
+    d = tmp_path / "copy"
+    shutil.copytree(done_run, d)
+    cfg_path, out = d / "sweep.yaml", d / "run"
+    m = manifest(out)  # the config hash covers the logs' absolute paths: re-stamp the moved run
+    m["fingerprint"] = runner.fingerprint(load_config(cfg_path))
+    (out / "manifest.json").write_text(json.dumps(m))
+    return cfg_path, out
+
+
+# ------------------------------------------------------------ interrupts and errors in prepare
+def test_ctrl_c_in_prepare_exits_130_and_leaves_a_resumable_run(tmp_path, monkeypatch):
+    cfg_path, out = make_config(tmp_path), tmp_path / "run"
+
+    def interrupted(config, table_dir=None):
+        assert manifest(out)["status"] == "preparing"  # written at open, before prepare
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner, "prepare", interrupted)
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 130, result.output
+    assert result.stderr.strip() == INTERRUPTED and "Aborted" not in result.output
+    m = manifest(out)
+    assert m["status"] == "interrupted" and m["sonargrid"] == run_store.FORMAT and "fingerprint" in m
+    monkeypatch.undo()
+    result = sweep(cfg_path, out)  # the same command finishes the run
+    assert result.exit_code == 0, result.output
+    assert_complete(out)
+    assert manifest(out)["resumed"] == 1
+
+
+def test_error_in_prepare_leaves_a_run_to_resume_or_clear(tmp_path):
+    cfg_path, out = make_config(tmp_path), tmp_path / "run"
+    log_b = tmp_path / "b.sonarlog"
+    good = log_b.read_bytes()
+    log_b.write_text("this is not a sonar log\n")
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 1 and "b.sonarlog" in result.output and "Traceback" not in result.output
+    assert manifest(out)["status"] == "failed"
+    result = sweep(cfg_path, out)  # the same (still broken) log: the same one-line error, not "not a run"
+    assert result.exit_code == 1 and "not a sonargrid run" not in result.output
+    log_b.write_bytes(good)  # fixed: the logs differ from the run's, so it says --new, and --new works
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 1 and "different logs" in result.output and "--new" in result.output
+    result = sweep(cfg_path, out, "--new")
+    assert result.exit_code == 0, result.output
+    assert_complete(out)
+
+
+PACKAGE_ROOT = str(Path(sonargrid_cli.__file__).resolve().parents[1])  # the script imports this sonargrid
+SLOW_PREPARE = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    from sonargrid_cli.sweep import runner
+
+    def slow(config, table_dir=None):
+        Path(sys.argv[1]).write_text("in prepare")
+        time.sleep(60)
+        raise SystemExit("not interrupted")
+
+    runner.prepare = slow
+    from sonargrid_cli.cli import main
+    main(sys.argv[2:], prog_name="sonargrid")
+""")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
+def test_signal_in_prepare_then_the_same_command_finishes(tmp_path, sig):
+    """The README's promise, for a signal that comes while the tables are being built."""
+    cfg_path, out = make_config(tmp_path), tmp_path / "run"
+    flag = tmp_path / "in-prepare"
+    script = tmp_path / "slow_sweep.py"
+    script.write_text(SLOW_PREPARE)
+    proc = subprocess.Popen([sys.executable, str(script), str(flag), "sweep", str(cfg_path), "--out", str(out),
+                             "-q", "--jobs", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1", PYTHONPATH=PACKAGE_ROOT),
+                            start_new_session=True)
+    deadline = time.time() + 60
+    while not flag.exists():
+        if proc.poll() is not None or time.time() > deadline:
+            proc.kill()
+            pytest.fail(f"the sweep never reached prepare: {proc.stderr.read().decode()}")
+        time.sleep(0.02)
+    assert manifest(out)["status"] == "preparing"
+    os.killpg(proc.pid, sig)
+    _, stderr = proc.communicate(timeout=30)
+    if sig == signal.SIGKILL:
+        assert manifest(out)["status"] == "preparing"
+    else:
+        assert proc.returncode == 130, stderr.decode()
+        assert stderr.decode().strip().splitlines()[-1] == INTERRUPTED
+        assert manifest(out)["status"] == "interrupted"
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 0, result.output
+    assert_complete(out)
+
+
+# ------------------------------------------------------------ --new
+def test_new_refuses_a_directory_whose_manifest_is_not_sonargrids(tmp_path):
+    cfg_path = make_config(tmp_path)
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "manifest.json").write_text("{}")
+    (other / "thesis.tex").write_text("precious")
+    for extra in ((), ("--new",)):
+        result = sweep(cfg_path, other, *extra)
+        assert result.exit_code == 1 and "not a sonargrid run" in result.output
+        assert len(result.output.strip().splitlines()) == 1
+    assert (other / "thesis.tex").read_text() == "precious"
+    assert sorted(p.name for p in other.iterdir()) == ["manifest.json", "thesis.tex"]  # not even a .lock
+    (other / "manifest.json").write_text("not json")
+    result = sweep(cfg_path, other, "--new")
+    assert result.exit_code == 1 and "not a sonargrid run" in result.output
+    assert (other / "thesis.tex").exists()
+
+
+def test_new_clears_a_run_of_an_older_sonargrid(tmp_path):
+    """Manifests from before the "sonargrid" key have a fingerprint: --new may clear them."""
+    cfg_path = make_config(tmp_path)
+    old = tmp_path / "old"
+    (old / "chunks").mkdir(parents=True)
+    (old / "manifest.json").write_text(json.dumps({"fingerprint": {"config": "x", "logs": {}}, "resumed": 0}))
+    (old / "chunks" / "chunk-0000000-deadbeef.parquet").write_bytes(b"old results")
+    result = sweep(cfg_path, old)
+    assert result.exit_code == 1 and "version changed" in result.output and "--new" in result.output
+    result = sweep(cfg_path, old, "--new")
+    assert result.exit_code == 0, result.output
+    assert_complete(old)
+    assert not (old / "chunks" / "chunk-0000000-deadbeef.parquet").exists()
+
+
+# ------------------------------------------------------------ the lock and the tables
+def test_a_second_sweep_into_a_running_directory_is_refused(copy_of_done):
+    cfg_path, out = copy_of_done
+    before = (out / "results.parquet").read_bytes()
+    with open(out / ".lock", "a+") as held:  # what a running sweep holds
+        fcntl.flock(held.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        for extra in ((), ("--new",)):
+            result = sweep(cfg_path, out, *extra)
+            assert result.exit_code == 1
+            assert result.output.strip() == f"Error: another sweep is running in {out}"
+    assert (out / "results.parquet").read_bytes() == before and (out / "chunks").exists()
+    result = sweep(cfg_path, out)  # released: runs again
+    assert result.exit_code == 0, result.output
+
+
+def test_tables_are_replaced_whole_never_rewritten_in_place(copy_of_done):
+    cfg_path, out = copy_of_done
+    table = out / "tables" / "a"
+    inodes = {p.name: p.stat().st_ino for p in table.iterdir()}
+    mapped = np.load(table / "cell.npy", mmap_mode="r")  # as a worker of another sweep would hold it
+    snapshot = np.array(mapped)
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 0, result.output
+    assert all(p.stat().st_ino != inodes[p.name] for p in table.iterdir())  # new files, renamed in
+    np.testing.assert_array_equal(mapped, snapshot)
+    assert not [p for p in out.iterdir() if p.name.startswith(".tables-")]
+
+
+# ------------------------------------------------------------ the fingerprint
+def test_a_new_code_version_refuses_to_resume(copy_of_done, monkeypatch):
+    cfg_path, out = copy_of_done
+    assert manifest(out)["fingerprint"]["version"] == __version__
+    monkeypatch.setattr(runner, "__version__", "99.0")
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 1
+    assert "version changed" in result.output and __version__ in result.output and "--new" in result.output
+
+
+def test_the_truth_rasters_yaml_is_in_the_fingerprint(tmp_path):
+    cfg_path = make_config(tmp_path)
+    cfg_path.write_text(cfg_path.read_text().replace("truth: room.yaml", "truth: truth.npy"))
+    np.save(tmp_path / "truth.npy", np.zeros((40, 40), np.uint8))
+    sidecar = tmp_path / "truth.yaml"
+    sidecar.write_text("resolution: 0.1\norigin: [-2.0, -2.0]\n")
+    assert sweep(cfg_path, tmp_path / "run").exit_code == 0
+    assert set(manifest(tmp_path / "run")["fingerprint"]["logs"]) == {"a", "b", "truth"}
+    sidecar.write_text("resolution: 0.1\norigin: [-1.0, -2.0]\n")  # the same raster, placed elsewhere
+    result = sweep(cfg_path, tmp_path / "run")
+    assert result.exit_code == 1
+    assert "different truth raster .yaml" in result.output and "--new" in result.output
+
+
+# ------------------------------------------------------------ what a kill or a bad disk leaves
+def test_a_corrupt_chunk_is_moved_aside_and_its_points_recomputed(copy_of_done):
+    cfg_path, out = copy_of_done
+    expected = pd.read_parquet(out / "results.parquet")
+    chunk = sorted((out / "chunks").glob("chunk-*.parquet"))[0]
+    lost = set(pd.read_parquet(chunk)["point"])
+    chunk.write_bytes(b"PAR1 torn")
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 0, result.output
+    assert "warning:" in result.stderr and "unreadable result chunk" in result.stderr
+    assert f"({len(lost)} now" in result.output
+    assert (out / "chunks" / f"corrupt-{chunk.name}").read_bytes() == b"PAR1 torn"
+    frame = assert_complete(out)
+    columns = [c for c in expected.columns if c != "build_ms"]
+    pd.testing.assert_frame_equal(frame[columns], expected[columns])
+
+
+def test_leftovers_of_a_kill_are_removed_at_open(copy_of_done):
+    cfg_path, out = copy_of_done
+    stale = [out / "chunks" / ".chunk-0000004-0123abcd.parquet.5f3e.tmp", out / ".manifest.json.77aa.tmp",
+             out / ".results.parquet.99bb.tmp"]
+    for path in stale:
+        path.write_bytes(b"half written")
+    (out / ".tables-0a1b2c.tmp" / "a").mkdir(parents=True)
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 0, result.output
+    assert not any(p.exists() for p in stale) and not (out / ".tables-0a1b2c.tmp").exists()
+    assert_complete(out)
+
+
+def test_workers_never_use_tables_cached_from_an_earlier_build(tmp_path):
+    """In-process (and reused loky) workers cache tables by path; --new on other logs rebuilds them."""
+    from joblib import parallel_config
+
+    from sonargrid_cli.sweep import run_sweep
+
+    from .synthetic import room_log
+
+    cfg_path = make_config(tmp_path)
+    with parallel_config(backend="sequential"):
+        run_sweep(load_config(cfg_path), tmp_path / "run", jobs=1, progress=False)
+        room_log(tmp_path / "a.sonarlog", 120, seed=7)
+        run_sweep(load_config(cfg_path), tmp_path / "run", jobs=1, progress=False, new=True)
+        run_sweep(load_config(cfg_path), tmp_path / "fresh", jobs=1, progress=False)
+    columns = ["point", "vsdns", "noise_total", "entropy", "known_cells", "agreement"]
+    pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "run" / "results.parquet")[columns],
+                                  pd.read_parquet(tmp_path / "fresh" / "results.parquet")[columns])

@@ -127,8 +127,11 @@ def open_run(run_dir: str | Path) -> Run:
         raise InputError(manifest_path, f"unreadable manifest: {exc}") from None
     try:
         config = yaml.safe_load(config_path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputError(config_path, f"unreadable config: {exc}") from None
+    except OSError as exc:
+        raise InputError(config_path, f"unreadable config: {exc.strerror}") from None
+    except yaml.YAMLError as exc:
+        problem, line = describe_yaml_error(exc)
+        raise InputError(config_path, f"invalid YAML: {problem}", line) from None
     if not isinstance(manifest, dict) or not isinstance(config, dict):
         raise InputError(run_dir, "not a sonargrid run directory (manifest or config is not a mapping)")
     results = _read_results(run_dir)

@@ -18,6 +18,7 @@ import yaml
 from ..errors import InputError, SonargridError
 from ..geometry import Grid
 from ..sweep.store import MANIFEST, RESULTS
+from ..yamlfile import describe_yaml_error
 
 #: Parameter columns of each model, in model order (as in ``sweep.config.MODELS``).
 MODEL_PARAMETERS = {

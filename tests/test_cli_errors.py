@@ -298,3 +298,13 @@ def test_map_refuses_absurd_coordinates(tmp_path):
         one_line_error(run("map", log, *extra), f"{log}: reading 2: x_mm = 1e+300 is beyond")
     log = small_log(tmp_path / "long.sonarlog", rows=[(0.04, 0.0, 0.0, 0.0, 0, 1e300)])
     one_line_error(run("map", log), f"{log}: reading 1: range_mm")
+
+
+def test_report_on_a_run_with_bad_config_yaml_is_one_line(tmp_path):
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "manifest.json").write_text('{"sonargrid": 1, "status": "complete"}')
+    (run_dir / "config.yaml").write_text("name: x\nparameters: [1, 2\n")
+    result = run("report", run_dir)
+    line = one_line_error(result, "config.yaml", "invalid YAML")
+    assert "^" not in line

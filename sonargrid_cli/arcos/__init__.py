@@ -15,136 +15,15 @@ Why it is split this way (pyserial's "protocol apart from transport"):
 The specification and test vectors are in ``/work/shared/spec/arcos.md``.
 """
 
-from .errors import ArcosError, DecodeError, FrameError
-from .odometry import (
-    ANGLE_CONV_FACTOR,
-    HEADING_UNITS,
-    OdometryIntegrator,
-    Pose,
-    unwrap_heading_delta,
-    unwrap_xy_delta,
-)
-from .packet import (
-    HOSTBAUD_CODES,
-    MAX_COUNT,
-    MAX_PACKET_BYTES,
-    SYNC_BYTES,
-    Command,
-    CommandPacket,
-    Packet,
-    battery_info,
-    checksum,
-    close,
-    config,
-    decode_command,
-    dhead,
-    e_stop,
-    enable,
-    encode_command,
-    frame,
-    head,
-    hostbaud,
-    move,
-    open,
-    parse_frame,
-    pulse,
-    rvel,
-    seta,
-    seto,
-    setra,
-    setrv,
-    setv,
-    sonar,
-    sonar_cycle,
-    stop,
-    sync0,
-    sync1,
-    sync2,
-    vel,
-)
-from .receiver import PacketReceiver
-from .sip import (
-    CONFIG_ID,
-    SIP_MOVING,
-    SIP_STOPPED,
-    SYNC2_ID,
-    ConfigPacket,
-    Sip,
-    SonarReading,
-    Sync2Reply,
-    decode_config,
-    decode_sip,
-    decode_sync2_reply,
-    encode_config,
-    encode_sip,
-    encode_sync2_reply,
-    is_sip,
-)
+from . import errors, odometry, packet, receiver, sip
+from .errors import *  # noqa: F401,F403  (each module's __all__ is its public API)
+from .odometry import *  # noqa: F401,F403
+from .packet import *  # noqa: F401,F403
+from .packet import close, open  # noqa: F401  (arcos.open / arcos.close; see below)
+from .receiver import *  # noqa: F401,F403
+from .sip import *  # noqa: F401,F403
 
-# ``open`` and ``close`` are importable as ``arcos.open`` / ``arcos.close`` but
-# are not in ``__all__``: a star import must not hide the builtin ``open``.
-__all__ = [
-    "ArcosError",
-    "FrameError",
-    "DecodeError",
-    # packet
-    "SYNC_BYTES",
-    "MAX_PACKET_BYTES",
-    "MAX_COUNT",
-    "HOSTBAUD_CODES",
-    "Command",
-    "Packet",
-    "CommandPacket",
-    "checksum",
-    "frame",
-    "parse_frame",
-    "encode_command",
-    "decode_command",
-    "pulse",
-    "sync0",
-    "sync1",
-    "sync2",
-    "enable",
-    "seta",
-    "setv",
-    "seto",
-    "move",
-    "setrv",
-    "vel",
-    "head",
-    "dhead",
-    "config",
-    "rvel",
-    "setra",
-    "sonar",
-    "stop",
-    "sonar_cycle",
-    "hostbaud",
-    "e_stop",
-    "battery_info",
-    # sip
-    "SIP_STOPPED",
-    "SIP_MOVING",
-    "SYNC2_ID",
-    "CONFIG_ID",
-    "SonarReading",
-    "Sync2Reply",
-    "Sip",
-    "ConfigPacket",
-    "is_sip",
-    "decode_sync2_reply",
-    "encode_sync2_reply",
-    "decode_sip",
-    "encode_sip",
-    "decode_config",
-    "encode_config",
-    # odometry
-    "ANGLE_CONV_FACTOR",
-    "HEADING_UNITS",
-    "Pose",
-    "OdometryIntegrator",
-    "unwrap_xy_delta",
-    "unwrap_heading_delta",
-    # receiver
-    "PacketReceiver",
-]
+# ``open`` and ``close`` are importable as ``arcos.open`` / ``arcos.close`` but are in
+# no ``__all__``: a star import must not hide the builtin ``open``.
+__all__ = [name for module in (errors, packet, sip, odometry, receiver) for name in module.__all__
+           if name != "ParameterError"]

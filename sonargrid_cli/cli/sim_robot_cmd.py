@@ -10,23 +10,10 @@ from pathlib import Path
 import click
 
 from ..resources import CONFIGS_DIR
-from .common import one_line_errors
+from .common import one_line_errors, parse_start_pose
 
 DEFAULT_WORLD = CONFIGS_DIR / "worlds" / "paper-room.yaml"
 DEFAULT_DRIVE = CONFIGS_DIR / "drives" / "uturn.yaml"
-
-
-def _parse_start(value: str | None):
-    if value is None:
-        return None
-    parts = value.split(",")
-    try:
-        if len(parts) != 3:
-            raise ValueError
-        return tuple(float(p) for p in parts)
-    except ValueError:
-        raise click.BadParameter(f"expected X,Y,TH (metres, metres, degrees), got {value!r}",
-                                 param_hint="--start") from None
 
 
 @click.command("sim-robot")
@@ -38,7 +25,7 @@ def _parse_start(value: str | None):
               help="Serve on a new pseudo-terminal; its path is the first line of standard output.")
 @click.option("--tcp", "tcp", default=None, is_flag=False, flag_value="127.0.0.1:8101", metavar="[HOST:PORT]",
               help="Listen on TCP like MobileSim (alone: 127.0.0.1:8101; port 0 picks a free one).")
-@click.option("--start", default=None, metavar="X,Y,TH",
+@click.option("--start", default=None, metavar="X,Y,TH", callback=parse_start_pose,
               help="Start pose in the world, m, m, deg (default: the uturn drive's start, 1,2,0).")
 @click.option("--faults", default=None, metavar="SPEC",
               help="corrupt=RATE,drop=RATE,disconnect_after=S[,silence=S]: link faults to inject.")
@@ -71,7 +58,7 @@ def sim_robot(world, robot, use_pty, tcp, start, faults, seed, truth, command_lo
 
     if use_pty == (tcp is not None):
         raise click.UsageError("give exactly one of --pty or --tcp HOST:PORT")
-    start_pose = _parse_start(start)
+    start_pose = start
     if start_pose is None:
         start_pose = load_drive(DEFAULT_DRIVE).start_pose if DEFAULT_DRIVE.is_file() else (1.0, 2.0, 0.0)
     spec = parse_faults(faults)

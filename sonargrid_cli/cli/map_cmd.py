@@ -96,7 +96,9 @@ def map_command(log, model, sets, resolution, size, origin, sonars, max_range_po
             np.save(out, posterior)
         click.echo(f"wrote {npy}")
     if png is not None:
-        _save_png(png, posterior, grid, f"{log.name}: {model} model, {described}")
+        from ..render import save_map_png  # matplotlib only when a picture is asked for
+
+        save_map_png(png, posterior, grid, f"{log.name}: {model} model, {described}")
         click.echo(f"wrote {png}")
 
 
@@ -110,19 +112,3 @@ def _check_bounds(sonar_log: SonarLog) -> None:
             row = int(np.argmax(beyond))
             raise InputError(sonar_log.path, f"reading {row + 1}: {column} = {values[row]:g} is beyond "
                              f"the {limit_mm:g} mm this map can hold")
-
-
-def _save_png(path: Path, posterior, grid, title: str) -> None:
-    """A picture of the map at exactly ``path`` (PNG whatever the suffix)."""
-    import matplotlib.pyplot as plt
-
-    from ..render.maps import draw_map
-
-    fig, ax = plt.subplots(figsize=(6, 5.2), dpi=110)
-    try:
-        draw_map(ax, posterior, grid, title)
-        fig.tight_layout()
-        with open(path, "wb") as out:
-            fig.savefig(out, format="png")
-    finally:
-        plt.close(fig)

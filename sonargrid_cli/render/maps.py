@@ -29,11 +29,20 @@ def draw_map(ax, posterior: np.ndarray, grid: Grid, title: str | None = None, co
     return image
 
 
+def save_figure(fig, path: str | Path, tight_layout: bool = True, **savefig_kwargs) -> Path:
+    """Write a figure as PNG at exactly ``path`` (whatever its suffix) and free it."""
+    try:
+        if tight_layout:
+            fig.tight_layout()
+        with open(path, "wb") as out:
+            fig.savefig(out, format="png", **savefig_kwargs)
+    finally:
+        plt.close(fig)
+    return Path(path)
+
+
 def save_map_png(path: str | Path, posterior: np.ndarray, grid: Grid, title: str | None = None) -> Path:
-    """Save one map as a PNG."""
+    """Save one map as a PNG at exactly ``path``."""
     fig, ax = plt.subplots(figsize=(6, 5.2), dpi=110)
     draw_map(ax, posterior, grid, title)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return Path(path)
+    return save_figure(fig, path)

@@ -15,7 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..models import ParameterizedModel, StandardModel  # noqa: E402
-from ..render.maps import MAP_CMAP  # noqa: E402
+from ..render.maps import MAP_CMAP, save_figure  # noqa: E402
 
 #: Figure 2 and 3: a reading of 5 cells, R = 10 cells (Figure 3's Max_occupied and tolerance).
 FIG2_MODEL = StandardModel(beta=15.0, tolerance=0.5, max_occupied=0.9, max_range=10.0)
@@ -62,10 +62,7 @@ def _beam_2d_3d(model, s: float, x_max: float, title: str, path: Path) -> Path:
     ax3.view_init(elev=28, azim=-60)
     ax3.set_title("3D: the same values as heights", fontsize=10)
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def figure2(path: Path) -> Path:
@@ -103,10 +100,7 @@ def figure3(path: Path) -> Path:
     ax.set_ylabel("P(s|O)")
     ax.set_title(f"Standard model on the axis: s = {s:g}, Max_occupied = {m.max_occupied:g}, "
                  f"tolerance = ±{m.tolerance:g}", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def proposed_profiles(path: Path) -> Path:
@@ -154,7 +148,4 @@ def proposed_profiles(path: Path) -> Path:
     bx.legend(fontsize=8, loc="upper right")
     fig.suptitle(f"Proposed model's parameters: P1 = {m.p1:g}, P2 = {m.p2:g}, P3 = {m.p3:g}, P4 = {m.p4:g}, "
                  f"P5 = {m.p5:g}", fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

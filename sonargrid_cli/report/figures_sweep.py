@@ -16,7 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..render.maps import MAP_CMAP, draw_map  # noqa: E402
+from ..render.maps import MAP_CMAP, draw_map, save_figure  # noqa: E402
 
 DPI = 110
 
@@ -45,9 +45,7 @@ def maps_figure(panels: list[tuple[str, np.ndarray]], grid, path: Path, ncols: i
     fig.tight_layout(rect=(0, 0, 1 - 1.2 / width, 1))
     cax = fig.add_axes((1 - 1.05 / width, 0.15, 0.18 / width, 0.7))
     fig.colorbar(image, cax=cax, label="P(occupied)")
-    fig.savefig(path, bbox_inches="tight", pad_inches=0.15)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, tight_layout=False, bbox_inches="tight", pad_inches=0.15)
 
 
 def truth_figure(truth: np.ndarray, grid, path: Path) -> Path:
@@ -58,10 +56,7 @@ def truth_figure(truth: np.ndarray, grid, path: Path) -> Path:
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title("True map: red occupied, blue free", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def histogram_figure(tables: dict, path: Path) -> Path:
@@ -84,10 +79,7 @@ def histogram_figure(tables: dict, path: Path) -> Path:
     ax.set_title(f"{tables['n_values']} maps in {tables['bins']} bins; lowest bin (red) "
                  f"[{low['from']:.5g}, {low['to']:.5g}) holds {low['count']} sets", fontsize=10)
     ax.set_ylim(0, max(counts.max() * 1.15, 1))
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def tendencies_figure(frame, rows: list[dict], lowest_top: float, path: Path, column: str = "vsdns") -> Path:
@@ -120,10 +112,7 @@ def tendencies_figure(frame, rows: list[dict], lowest_top: float, path: Path, co
     for ax in list(axes.flat)[len(rows):]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="best")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def scatter_figure(frame, measures: list[dict], best_point: int, path: Path) -> Path:
@@ -169,11 +158,7 @@ def scatter_figure(frame, measures: list[dict], best_point: int, path: Path) -> 
         fig.tight_layout(rect=(0, 0, 1 - 1.1 / width, 1))
         cax = fig.add_axes((1 - 0.95 / width, 0.15, 0.16 / width, 0.7))
         fig.colorbar(dots, cax=cax, label="known cells (not 0.5) of the map")
-    else:
-        fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, tight_layout=dots is None)  # laid out above when a colour bar was added
 
 
 def within_groups_figure(measures: list[dict], label: str, path: Path,
@@ -195,7 +180,4 @@ def within_groups_figure(measures: list[dict], label: str, path: Path,
     ax.set_ylabel("oriented Spearman with the true map score\nwithin the group (+1 perfect)")
     ax.set_title(f"Ranking the maps with {label} held fixed", fontsize=10)
     ax.legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)

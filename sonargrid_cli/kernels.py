@@ -44,12 +44,13 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
     """
     parts = logodds.shape[0]
     odds = np.ones(logodds.shape)
-    coefficients = np.empty(N_COEFFICIENTS)
+    column = np.empty(N_COEFFICIENTS)
+    coefficients = column.reshape((N_COEFFICIENTS, 1))  # the cell functions' layout: one set, column 0
     for k in range(offsets.size - 1):
         s_k = s[k]
         part = cycle[k] % parts
         reach = s_k if free[k] else s_k + region1_halfwidth
-        reading_coefficients(code, params, s_k, free[k], coefficients)
+        reading_coefficients(code, params, s_k, free[k], column)
         for j in range(offsets[k], offsets[k + 1]):
             a = alpha[j]
             if a > cone_deg:
@@ -57,7 +58,7 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
             r_j = r[j]
             if r_j > reach:
                 continue
-            p = cell_value(code, coefficients, r_j, a)
+            p = cell_value(code, coefficients, 0, r_j, a)
             if p == 0.5:
                 continue
             c = cell[j]
@@ -77,56 +78,73 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
                 logodds[part, c] += _log_odds(odds[part, c])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def accumulate_maps(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                     logodds, moments, count, total, total_sq):
-    """:func:`accumulate_map` for K parameter sets of one model in one pass over the table.
+    """:func:`accumulate_map` for K parameter sets of one model and one extent in one pass over the table.
 
-    ``params`` is (K, n_params), ``cone_deg`` and ``region1_halfwidth`` (K,); the sums
-    are laid out cell-major, the K sets innermost (``logodds`` (parts, n_cells, K),
-    ``count``/``total``/``total_sq`` (n_cells, K)), so each row is decoded once and
-    updates K adjacent values. Set k gets exactly the updates, in the same order, that
-    :func:`accumulate_map` gives it alone (same rounding). Rows beyond the widest cone
-    of the batch end a reading, as there; so sets of one cone batch best.
+    The K sets share the cone ``cone_deg`` and the Region-1 half-width
+    ``region1_halfwidth`` (so share which rows they skip); ``params`` is (K, n_params).
+    The sums are cell-major with the K sets innermost (``logodds`` (parts, n_cells, K),
+    ``count``/``total``/``total_sq`` (n_cells, K)), and each row is three short loops
+    over the K sets: their P(s|O) (the coefficients are kept one column per set), their
+    odds, their moments. The loops index with unsigned offsets, so numba adds no
+    negative-index fix-up and LLVM turns each into vector code (``error_model="numpy"``:
+    no zero-division branch; a P(s|O) of 1, which makes the per-set kernel raise, raises
+    here too). Set k gets exactly the updates, in the same order, that
+    :func:`accumulate_map` gives it alone: a P(s|O) of 0.5 multiplies its odds by exactly
+    1 and adds exactly 0, as a skip does there. Same rounding, same maps.
     """
     parts = logodds.shape[0]
+    n_cells = logodds.shape[1]
     n_sets = params.shape[0]
-    odds = np.ones(logodds.shape)
-    coefficients = np.empty((n_sets, N_COEFFICIENTS))
-    reach = np.empty(n_sets)
-    widest = 0.0
-    for k in range(n_sets):
-        widest = max(widest, cone_deg[k])
+    width = np.uint64(n_sets)
+    odds = np.ones(logodds.size)
+    logodds_flat = logodds.reshape(-1)
+    count_flat = count.reshape(-1)
+    total_flat = total.reshape(-1)
+    total_sq_flat = total_sq.reshape(-1)
+    column = np.empty(N_COEFFICIENTS)
+    coefficients = np.empty((N_COEFFICIENTS, n_sets))
+    p = np.empty(n_sets)
     for i in range(offsets.size - 1):
         s_i = s[i]
         part = cycle[i] % parts
+        reach = s_i if free[i] else s_i + region1_halfwidth
         for k in range(n_sets):
-            reach[k] = s_i if free[i] else s_i + region1_halfwidth[k]
-            reading_coefficients(code, params[k], s_i, free[i], coefficients[k])
+            reading_coefficients(code, params[k], s_i, free[i], column)
+            for q in range(N_COEFFICIENTS):
+                coefficients[q, k] = column[q]
         for j in range(offsets[i], offsets[i + 1]):
             a = alpha[j]
-            if a > widest:
+            if a > cone_deg:
                 break
             r_j = r[j]
-            c = cell[j]
+            if r_j > reach:
+                continue
             for k in range(n_sets):
-                if a > cone_deg[k] or r_j > reach[k]:
-                    continue
-                p = cell_value(code, coefficients[k], r_j, a)
-                if p == 0.5:
-                    continue
-                o = odds[part, c, k] * (p / (1.0 - p))
-                if o > ODDS_FOLD_HIGH or o < ODDS_FOLD_LOW:
-                    logodds[part, c, k] += _log_odds(o)
-                    o = 1.0
-                odds[part, c, k] = o
-                if moments:
-                    d = p - 0.5
-                    count[c, k] += 1
-                    total[c, k] += d
-                    total_sq[c, k] += d * d
-    for part in range(parts):
-        for c in range(logodds.shape[1]):
-            for k in range(n_sets):
-                if odds[part, c, k] != 1.0:
-                    logodds[part, c, k] += _log_odds(odds[part, c, k])
+                p[k] = cell_value(code, coefficients, k, r_j, a)
+            base = np.uint64((part * n_cells + cell[j]) * n_sets)
+            leaving = 0
+            for k in range(width):
+                o = odds[base + k] * (p[k] / (1.0 - p[k]))
+                odds[base + k] = o
+                leaving += (o > ODDS_FOLD_HIGH) | (o < ODDS_FOLD_LOW)
+            if leaving:
+                for k in range(width):
+                    o = odds[base + k]
+                    if o > ODDS_FOLD_HIGH or o < ODDS_FOLD_LOW:
+                        if o == math.inf:
+                            raise ZeroDivisionError("division by zero")  # P(s|O) = 1, as accumulate_map
+                        logodds_flat[base + k] += _log_odds(o)
+                        odds[base + k] = 1.0
+            if moments:
+                at = np.uint64(cell[j] * n_sets)
+                for k in range(width):
+                    d = p[k] - 0.5
+                    count_flat[at + k] += p[k] != 0.5
+                    total_flat[at + k] += d
+                    total_sq_flat[at + k] += d * d
+    for q in range(odds.size):
+        if odds[q] != 1.0:
+            logodds_flat[q] += _log_odds(odds[q])

@@ -114,9 +114,11 @@ class EvidenceMaps:
 
 
 def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = True) -> EvidenceMaps:
-    """:func:`build_map` of each of ``models`` (one model class, any parameters) in one pass.
+    """:func:`build_map` of each of ``models`` (one model class, any parameters), a pass per extent.
 
-    The caller bounds len(models) (:func:`batch_size`): the state is len(models) x cells.
+    Sets sharing a cone and a Region-1 half-width skip the same rows, so they share a
+    pass over the table; the maps come back in the order of ``models``. The caller
+    bounds len(models) (:func:`batch_size`): the state is len(models) x cells.
     """
     if parts < 1:
         raise ValueError(f"parts must be >= 1 (got {parts})")
@@ -126,17 +128,29 @@ def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = Tru
     for m in models:
         table.check_serves(m.cone_deg, m.region1_halfwidth)
     code = codes.pop()
+    kernel = specialise(accumulate_maps, code)
     n, k = table.grid.n_cells, len(models)
-    logodds = np.zeros((parts, n, k))
-    count = np.zeros((n, k), dtype=np.int64)
-    total = np.zeros((n, k))
-    total_sq = np.zeros((n, k))
-    specialise(accumulate_maps, code)(
-        code, np.array([m.params() for m in models], dtype=np.float64),
-        np.array([m.cone_deg for m in models], dtype=np.float64),
-        np.array([m.region1_halfwidth for m in models], dtype=np.float64),
-        table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
-        logodds, moments, count, total, total_sq)
-    return EvidenceMaps(table.grid, np.ascontiguousarray(logodds.transpose(2, 0, 1)),
-                        np.ascontiguousarray(count.T), np.ascontiguousarray(total.T),
-                        np.ascontiguousarray(total_sq.T))
+    out = EvidenceMaps(table.grid, np.empty((k, parts, n)), np.zeros((k, n), dtype=np.int64),
+                       np.zeros((k, n)), np.zeros((k, n)))
+    for extent, members in _by_extent(models).items():
+        size = len(members)
+        logodds = np.zeros((parts, n, size))
+        count = np.zeros((n, size), dtype=np.int64)
+        total = np.zeros((n, size))
+        total_sq = np.zeros((n, size))
+        kernel(code, np.array([models[i].params() for i in members], dtype=np.float64), *extent,
+               table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
+               logodds, moments, count, total, total_sq)
+        out.part_logodds[members] = logodds.transpose(2, 0, 1)
+        out.count[members] = count.T
+        out.total[members] = total.T
+        out.total_sq[members] = total_sq.T
+    return out
+
+
+def _by_extent(models) -> dict[tuple[float, float], list[int]]:
+    """Indices of ``models`` by (cone half-width, Region-1 half-width), in first-seen order."""
+    groups: dict[tuple[float, float], list[int]] = {}
+    for i, m in enumerate(models):
+        groups.setdefault((float(m.cone_deg), float(m.region1_halfwidth)), []).append(i)
+    return groups

@@ -27,9 +27,9 @@ def p_of(model, r, alpha, s, free=False, compiled=True):
     reading, cell = FUNCTIONS[model.code]
     if not compiled:  # the plain Python of the same functions
         reading, cell = getattr(reading, "py_func", reading), getattr(cell, "py_func", cell)
-    c = np.empty(N_COEFFICIENTS)
-    reading(float(s), free, *model.params(), c)
-    return cell(float(r), float(alpha), c)
+    c = np.empty((N_COEFFICIENTS, 1))
+    reading(float(s), free, *model.params(), c[:, 0])
+    return cell(float(r), float(alpha), c, 0)
 
 
 def sigmoid(x):

@@ -22,12 +22,12 @@ def toy_reading(code, params, s, free, out):
 
 
 @njit(cache=True)
-def toy_cell(code, c, r, alpha):
-    if alpha > c[1]:
+def toy_cell(code, c, k, r, alpha):
+    if alpha > c[1, k]:
         return 0.5
-    if abs(r - c[0]) <= c[2]:
+    if abs(r - c[0, k]) <= c[2, k]:
         return 0.8
-    if r < c[0] - 1.0 or (c[2] < 0 and r < c[0]):
+    if r < c[0, k] - 1.0 or (c[2, k] < 0 and r < c[0, k]):
         return 0.2
     return 0.5
 

@@ -72,12 +72,13 @@ def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, a
     and ``events`` (maps,) is the whole log; with ``parts > 1`` row ``1 + cycle[k] %
     parts`` also takes reading k (the interleaved parts). Rows start at (0, 0, 1).
     """
-    coefficients = np.empty(N_COEFFICIENTS)
+    column = np.empty(N_COEFFICIENTS)
+    coefficients = column.reshape((N_COEFFICIENTS, 1))  # the cell functions' layout: one set, column 0
     for k in range(offsets.size - 1):
         s_k = s[k]
         part = 1 + cycle[k] % parts
         reach = s_k if free[k] else s_k + region1_halfwidth
-        reading_coefficients(code, params, s_k, free[k], coefficients)
+        reading_coefficients(code, params, s_k, free[k], column)
         for j in range(offsets[k], offsets[k + 1]):
             a = alpha[j]
             if a > cone_deg:
@@ -85,7 +86,7 @@ def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, a
             r_j = r[j]
             if r_j > reach:
                 continue
-            p = cell_value(code, coefficients, r_j, a)
+            p = cell_value(code, coefficients, 0, r_j, a)
             if p == 0.5:
                 continue
             o2, e2, u2 = masses_from_p(p)

@@ -61,18 +61,18 @@ def elfes_reading(s, free, half_beam, epsilon, r_min, empty_weight, occupied_wei
 
 
 @njit(cache=True)
-def elfes_cell(r, alpha, c):
-    """P(s|O) of a cell (r cells, alpha degrees) from ``elfes_reading``'s ``c``."""
-    angular = 1.0 - alpha * alpha * c[6]  # E_a = O_a, 1 - (alpha / half_beam)^2
+def elfes_cell(r, alpha, c, k):
+    """P(s|O) of a cell (r cells, alpha degrees) from ``elfes_reading``'s values, column ``k`` of ``c``."""
+    angular = 1.0 - alpha * alpha * c[6, k]  # E_a = O_a, 1 - (alpha / half_beam)^2
     if angular <= 0.0:
         return 0.5
-    d = abs(r - c[0])
-    if d <= c[1]:
-        x = d * c[2]
-        return 0.5 + c[8] * (1.0 - x * x) * angular
-    if c[3] <= r < c[4]:
-        x = (r - c[3]) * c[5]
-        return 0.5 - c[7] * (1.0 - x * x) * angular
+    d = abs(r - c[0, k])
+    if d <= c[1, k]:
+        x = d * c[2, k]
+        return 0.5 + c[8, k] * (1.0 - x * x) * angular
+    if c[3, k] <= r < c[4, k]:
+        x = (r - c[3, k]) * c[5, k]
+        return 0.5 - c[7, k] * (1.0 - x * x) * angular
     return 0.5
 
 
@@ -139,9 +139,9 @@ def kernel_reading(code, params, s, free, out):
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, r, alpha):
+def kernel_cell(code, coefficients, k, r, alpha):
     """``elfes_cell`` as the map kernels call it."""
-    return elfes_cell(r, alpha, coefficients)
+    return elfes_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(

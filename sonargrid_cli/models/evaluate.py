@@ -1,7 +1,9 @@
 """The compiled entry points that evaluate any sensor model by its code.
 
 Each model splits its formula in two (its own module): what a reading's cells share
-(``*_reading``, once per reading) and the value of one cell (``*_cell``). The map
+(``*_reading``, once per reading) and the value of one cell (``*_cell``, reading column
+``k`` of the coefficients, so the batched kernel keeps K sets' values in adjacent
+memory and evaluates them as one vector). The map
 kernels and the public ``evaluate`` are written against :func:`reading_coefficients`
 and :func:`cell_value` (a dispatch by code over the built-in models), and run as
 :func:`specialise` compiles them for one model, so each formula is written once and
@@ -44,18 +46,18 @@ def reading_coefficients(code, params, s, free, out):
 
 
 @njit(cache=True)
-def cell_value(code, coefficients, r, alpha):
-    """P(s|O) of one cell, from its reading's coefficients."""
+def cell_value(code, coefficients, k, r, alpha):
+    """P(s|O) of one cell, from column ``k`` of its reading's coefficients (N_COEFFICIENTS, K)."""
     if code == PROPOSED:
-        return proposed_cell(r, alpha, coefficients)
+        return proposed_cell(r, alpha, coefficients, k)
     if code == STANDARD:
-        return standard_cell(r, alpha, coefficients)
+        return standard_cell(r, alpha, coefficients, k)
     if code == ELFES:
-        return elfes_cell(r, alpha, coefficients)
+        return elfes_cell(r, alpha, coefficients, k)
     if code == ROS:
-        return ros_cell(r, alpha, coefficients)
+        return ros_cell(r, alpha, coefficients, k)
     if code == MRPT:
-        return mrpt_cell(r, alpha, coefficients)
+        return mrpt_cell(r, alpha, coefficients, k)
     return np.nan  # unreachable (see ``specialise``); no raise: it would slow every cell's call
 
 
@@ -93,10 +95,11 @@ def specialise(kernel, code: int):
 
 @njit(cache=True)
 def _evaluate_flat(code, params, r, alpha, s, free, out):
-    coefficients = np.empty(N_COEFFICIENTS)
+    column = np.empty(N_COEFFICIENTS)
+    coefficients = column.reshape((N_COEFFICIENTS, 1))
     for i in range(out.size):
-        reading_coefficients(code, params, s[i], free[i], coefficients)
-        out[i] = cell_value(code, coefficients, r[i], alpha[i])
+        reading_coefficients(code, params, s[i], free[i], column)
+        out[i] = cell_value(code, coefficients, 0, r[i], alpha[i])
 
 
 def evaluate(code: int, params: np.ndarray, r, alpha, s, free=False) -> np.ndarray:

@@ -82,19 +82,19 @@ def mrpt_reading(s, free, half_aperture, occupancy_certainty, freeness_certainty
 
 
 @njit(cache=True)
-def mrpt_cell(r, alpha, c):
-    """P(s|O) of a cell (r cells, alpha degrees) from ``mrpt_reading``'s ``c``."""
-    if alpha > c[3]:
+def mrpt_cell(r, alpha, c, k):
+    """P(s|O) of a cell (r cells, alpha degrees) from ``mrpt_reading``'s values, column ``k`` of ``c``."""
+    if alpha > c[3, k]:
         return 0.5
     x = r * math.cos(math.radians(alpha))  # distance along the axis
-    in_triangle = x <= c[0]
-    on_chord = abs(x - c[1]) <= c[2]
+    in_triangle = x <= c[0, k]
+    on_chord = abs(x - c[1, k]) <= c[2, k]
     if in_triangle and on_chord:
-        return c[6]
+        return c[6, k]
     if in_triangle:
-        return c[4]
+        return c[4, k]
     if on_chord:
-        return c[5]
+        return c[5, k]
     return 0.5
 
 
@@ -166,9 +166,9 @@ def kernel_reading(code, params, s, free, out):
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, r, alpha):
+def kernel_cell(code, coefficients, k, r, alpha):
     """``mrpt_cell`` as the map kernels call it."""
-    return mrpt_cell(r, alpha, coefficients)
+    return mrpt_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(

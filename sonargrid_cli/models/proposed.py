@@ -38,18 +38,18 @@ def proposed_reading(s, free, p1, p2, p3, p4, p5, out):
 
 
 @njit(cache=True)
-def proposed_cell(r, alpha, c):
-    """P(s|O) of a cell at distance r (cells) and angle alpha (degrees), from ``proposed_reading``'s ``c``."""
-    if alpha > c[7]:
+def proposed_cell(r, alpha, c, k):
+    """P(s|O) of a cell at distance r (cells) and angle alpha (degrees), from ``proposed_reading``'s values, column ``k`` of ``c``."""
+    if alpha > c[7, k]:
         return 0.5
-    d = abs(r - c[0])
-    if d <= c[1]:
-        on_axis = c[3] - c[2] * d
-    elif r < c[6]:
-        on_axis = c[4] + c[5] * r
+    d = abs(r - c[0, k])
+    if d <= c[1, k]:
+        on_axis = c[3, k] - c[2, k] * d
+    elif r < c[6, k]:
+        on_axis = c[4, k] + c[5, k] * r
     else:
         return 0.5
-    return (c[7] - alpha) * c[8] * (on_axis - 0.5) + 0.5
+    return (c[7, k] - alpha) * c[8, k] * (on_axis - 0.5) + 0.5
 
 
 @dataclass(frozen=True)
@@ -125,9 +125,9 @@ def kernel_reading(code, params, s, free, out):
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, r, alpha):
+def kernel_cell(code, coefficients, k, r, alpha):
     """``proposed_cell`` as the map kernels call it."""
-    return proposed_cell(r, alpha, coefficients)
+    return proposed_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(

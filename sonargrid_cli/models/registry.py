@@ -7,7 +7,9 @@ extent the geometry table must serve, and its compiled per-reading and per-cell
 functions. Adding a model is one module that defines those and calls :func:`register`.
 
 Every model declares its compiled functions as the kernels call them,
-``reading(code, params, s, free, out)`` and ``cell(code, coefficients, r, alpha)``;
+``reading(code, params, s, free, out)`` (``out`` 1-D) and
+``cell(code, coefficients, k, r, alpha)`` (column ``k`` of ``coefficients``, one column
+per parameter set: the batched kernel keeps K sets' values side by side);
 the kernels are compiled for each model apart
 (:func:`sonargrid_cli.models.evaluate.specialise`): cached on disk for the built-in
 models, once per process for a model registered from outside the package.

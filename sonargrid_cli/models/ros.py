@@ -56,22 +56,22 @@ def ros_reading(s, free, max_angle, phi_v, resolution, max_range, out):
 
 
 @njit(cache=True)
-def ros_cell(r, alpha, c):
-    """P(s|O) of a cell (r cells, alpha degrees) from ``ros_reading``'s ``c``."""
-    a = alpha * c[7]
+def ros_cell(r, alpha, c, k):
+    """P(s|O) of a cell (r cells, alpha degrees) from ``ros_reading``'s values, column ``k`` of ``c``."""
+    a = alpha * c[7, k]
     if a > 1.0:
         return 0.5
-    if c[8] != 0.0:  # clear_on_max_reading: sensor = 0 up to the reading
-        return 0.0 if r < c[0] else 0.5
-    if r >= c[3]:
+    if c[8, k] != 0.0:  # clear_on_max_reading: sensor = 0 up to the reading
+        return 0.0 if r < c[0, k] else 0.5
+    if r >= c[3, k]:
         return 0.5
-    lam = (1.0 - (1.0 + math.tanh(2.0 * (r * c[5] - c[6]))) / 2.0) * (1.0 - a * a)
-    if r < c[1]:
+    lam = (1.0 - (1.0 + math.tanh(2.0 * (r * c[5, k] - c[6, k]))) / 2.0) * (1.0 - a * a)
+    if r < c[1, k]:
         return (1.0 - lam) * 0.5
-    if r < c[2]:
-        x = (r - c[1]) * c[4]
+    if r < c[2, k]:
+        x = (r - c[1, k]) * c[4, k]
         return lam * 0.5 * x * x + (1.0 - lam) * 0.5
-    j = (c[0] - r) * c[4]
+    j = (c[0, k] - r) * c[4, k]
     return lam * ((1.0 - 0.5 * j * j) - 0.5) + 0.5
 
 
@@ -134,9 +134,9 @@ def kernel_reading(code, params, s, free, out):
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, r, alpha):
+def kernel_cell(code, coefficients, k, r, alpha):
     """``ros_cell`` as the map kernels call it."""
-    return ros_cell(r, alpha, coefficients)
+    return ros_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(

@@ -31,20 +31,20 @@ def standard_reading(s, free, beta, tolerance, max_occupied, max_range, out):
 
 
 @njit(cache=True)
-def standard_cell(r, alpha, c):
-    """P(s|O) of a cell (r cells, alpha degrees) from ``standard_reading``'s ``c``.
+def standard_cell(r, alpha, c, k):
+    """P(s|O) of a cell (r cells, alpha degrees) from ``standard_reading``'s values, column ``k`` of ``c``.
 
     Region 1 peaks at its near edge, and P(s|O) is exactly 0 at r = 0 on the axis:
     the defects the paper criticises, kept on purpose. A cell at or beyond the
     maximum range R gets 0.5: eqs. 1-4 are not defined there ((R - r)/R < 0 would put
     P(s|O) outside [0, 1]).
     """
-    if alpha > c[3] or r >= c[5]:
+    if alpha > c[3, k] or r >= c[5, k]:
         return 0.5
-    strength = ((c[5] - r) * c[6] + (c[3] - alpha) * c[4]) / 2.0
-    if abs(r - c[0]) <= c[1]:
-        return strength * c[7]
-    if r < c[2]:
+    strength = ((c[5, k] - r) * c[6, k] + (c[3, k] - alpha) * c[4, k]) / 2.0
+    if abs(r - c[0, k]) <= c[1, k]:
+        return strength * c[7, k]
+    if r < c[2, k]:
         return 1.0 - strength
     return 0.5
 
@@ -112,9 +112,9 @@ def kernel_reading(code, params, s, free, out):
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, r, alpha):
+def kernel_cell(code, coefficients, k, r, alpha):
     """``standard_cell`` as the map kernels call it."""
-    return standard_cell(r, alpha, coefficients)
+    return standard_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(

@@ -80,17 +80,22 @@ def plan_tasks(pending: list[int], n_workers: int, task_size: int | None) -> lis
 
 
 def batch_order(pending: list[int], points: pd.DataFrame, labels: pd.DataFrame) -> list[int]:
-    """``pending`` ordered by model, rule and cone, so a task's Bayes points share a cone and
-    batch together (``evaluate.run_task``); results are stored by point, whatever the order."""
+    """``pending`` ordered by model, rule, cone and Region-1 half-width, so a task's Bayes
+    points share an extent and batch together, one pass over a table per extent
+    (``maps.build_maps``); results are stored by point, whatever the order."""
     from ..models import registry
 
     frame = labels.loc[pending, ["model", "fusion"]].copy()
     frame["cone"] = 0.0
+    frame["halfwidth"] = 0.0
     for model, rows in frame.groupby("model").groups.items():
         entry = registry.get(model)
         columns = {n: points.loc[rows, n].to_numpy(float) for n in entry.parameters}
-        frame.loc[rows, "cone"] = np.broadcast_to(np.asarray(entry.extent(columns)[0], float), len(rows))
-    return [int(i) for i in frame.sort_values(["model", "fusion", "cone"], kind="stable").index]
+        cone, halfwidth = entry.extent(columns)
+        frame.loc[rows, "cone"] = np.broadcast_to(np.asarray(cone, float), len(rows))
+        frame.loc[rows, "halfwidth"] = np.broadcast_to(np.asarray(halfwidth, float), len(rows))
+    order = frame.sort_values(["model", "fusion", "cone", "halfwidth"], kind="stable")
+    return [int(i) for i in order.index]
 
 
 @contextlib.contextmanager

@@ -3,14 +3,21 @@
     python benchmarks/bench_sweep.py [--config configs/paper.yaml] [--skip-full]
 
 Figures: readings, table rows and build time, ms per map (compiled kernel: one set per
-pass, and K sets of one cone per pass as the sweep batches them), maps per second, the full sweep's wall time (2 maps per point: logs a and b) with 1 and 2
-workers, peak memory of the whole process tree, and the speed ratio against the
-straightforward reference of tests/reference.py, run in this process on the same log.
+pass, and the K sets of one extent per pass as the sweep batches them), maps per second,
+the full sweep's wall time (2 maps per point: logs a and b) with 1 and 2 loky workers,
+then on a Dask cluster of 2 worker processes over TCP on the loopback (``dask scheduler``
+and two ``dask worker --nthreads 1``, as the README shows), with the cluster's start-up
+and the overhead against loky; peak memory of the whole process tree; and the speed
+ratio against the straightforward reference of tests/reference.py (its ms per map x the
+sweep's maps / the sweep's wall ms), run in this process on the same log.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import re
+import subprocess
 import sys
 import tempfile
 import threading
@@ -72,6 +79,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", default=str(ROOT / "configs" / "paper.yaml"))
     parser.add_argument("--skip-full", action="store_true", help="skip the full sweeps")
+    parser.add_argument("--skip-dask", action="store_true", help="skip the sweep on a local Dask cluster")
     args = parser.parse_args()
     config = load_config(args.config)
 
@@ -101,13 +109,14 @@ def main() -> None:
           f"{1 / per_map:.0f} maps/s on one core")
 
     # Per set against batched, over every set of three cones (narrowest, middle, widest),
-    # in batches as the sweep's tasks make them (at most 32 points per task).
+    # in batches as the sweep's tasks make them (at most 32 points per task, one pass per extent).
     cone_of = np.asarray(registry.get(config.model).extent(
         {n: inputs.points[n].to_numpy(float) for n in registry.get(config.model).parameters})[0], float)
     cone_of = np.broadcast_to(cone_of, len(rows))
     unique = np.unique(cone_of)
     chosen = unique[[0, len(unique) // 2, -1]]
-    models = {c: [make_model(config.model, **dict(zip(names, v))) for v in rows[cone_of == c]] for c in chosen}
+    models = {c: sorted((make_model(config.model, **dict(zip(names, v))) for v in rows[cone_of == c]),
+                        key=lambda m: m.region1_halfwidth) for c in chosen}  # as the sweep orders them
     size = min(32, batch_size(table.grid.n_cells))
     build_maps(table, models[chosen[0]][:2], parts=2).posteriors()  # compile / load cache
     t0 = time.perf_counter()
@@ -139,13 +148,85 @@ def main() -> None:
           f"fast path {fast * 1e3:.1f} ms: {slow / fast:.0f}x")
 
     del inputs, table, rd  # the sweeps below prepare their own
-    if not args.skip_full:
-        for jobs in (1, 2):
-            with tempfile.TemporaryDirectory() as tmp, TreeMemory() as memory:
-                outcome = run_sweep(config, Path(tmp) / "run", jobs=jobs, backend="loky", progress=False)
-            print(f"full sweep, {jobs} worker(s): {outcome.n_done} points ({2 * outcome.n_done} maps + "
-                  f"measures) in {outcome.wall_s:.1f} s wall, {outcome.n_failed} failed; "
-                  f"peak memory {memory.peak_mib:.0f} MiB (PSS of this process and its workers)")
+    if args.skip_full:
+        return
+    walls = {}
+    for jobs in (1, 2):
+        with tempfile.TemporaryDirectory() as tmp, TreeMemory() as memory:
+            outcome = run_sweep(config, Path(tmp) / "run", jobs=jobs, backend="loky", progress=False)
+        walls[jobs] = outcome.wall_s
+        print(f"full sweep, {jobs} worker(s): {outcome.n_done} points ({2 * outcome.n_done} maps + "
+              f"measures) in {outcome.wall_s:.1f} s wall, {outcome.n_failed} failed; "
+              f"peak memory {memory.peak_mib:.0f} MiB (PSS of this process and its workers); "
+              f"{slow * 1e3 * 2 * outcome.n_done / (outcome.wall_s * 1e3):.0f}x the reference")
+    cold_sweep(args.config)
+    if not args.skip_dask:
+        dask_sweep(config, walls[2])
+
+
+def cold_sweep(config_path: str) -> None:
+    """``sonargrid sweep`` in a new process with an empty numba cache, as right after ``pip install``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(Path(tmp) / "numba-cache")}
+        t0 = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "sonargrid_cli", "sweep", config_path, "--out",
+                               str(Path(tmp) / "run"), "--jobs", "2", "--quiet"], env=env,
+                              capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+    status = "ok" if done.returncode == 0 else f"exit {done.returncode}: {done.stderr.strip()[-200:]}"
+    print(f"cold sweep (new process, empty numba cache, 2 workers): {wall:.1f} s wall, from the command "
+          f"to its exit ({status})")
+
+
+def dask_sweep(config, loky_wall_s: float) -> None:
+    """The same sweep on a Dask cluster of two worker processes over TCP, on the loopback."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        print("dask cluster: skipped (pip install -e '.[dask]')")
+        return
+    t0 = time.perf_counter()
+    procs = []
+    try:
+        scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                      "--port", "0", "--no-dashboard"], stderr=subprocess.PIPE, text=True)
+        procs.append(scheduler)
+        address = None
+        for line in scheduler.stderr:
+            found = re.search(r"Scheduler at:\s+(tcp://127\.0\.0\.1:\d+)", line)
+            if found:
+                address = found.group(1)
+                break
+        if address is None:
+            print("dask cluster: the scheduler did not start")
+            return
+        threading.Thread(target=scheduler.stderr.read, daemon=True).start()  # keep its pipe drained
+        for _ in range(2):
+            procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                                           "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+        started = time.perf_counter() - t0
+        with tempfile.TemporaryDirectory() as tmp, TreeMemory() as memory:
+            outcome = run_sweep(config, Path(tmp) / "run", jobs=2, backend="dask", scheduler=address,
+                                progress=False)
+        tasks = -(-outcome.n_done // 32)
+        print(f"dask cluster ({address}, 2 worker processes over TCP): {outcome.n_done} points in "
+              f"{outcome.wall_s:.1f} s wall, {outcome.n_failed} failed; peak memory {memory.peak_mib:.0f} MiB; "
+              f"cluster start-up {started:.1f} s (not in the wall); overhead against loky's 2 workers "
+              f"{outcome.wall_s - loky_wall_s:+.1f} s ({(outcome.wall_s / loky_wall_s - 1) * 100:+.0f}%, "
+              f"{(outcome.wall_s - loky_wall_s) / max(tasks, 1) * 1e3:+.0f} ms per task of up to 32 points)")
+    finally:
+        for proc in reversed(procs):
+            proc.terminate()
+        for proc in procs:
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
 
 
 if __name__ == "__main__":

@@ -80,30 +80,31 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
 
 @njit(cache=True, error_model="numpy")
 def accumulate_maps(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
-                    logodds, moments, count, total, total_sq):
+                    members, logodds, moments, count, total, total_sq):
     """:func:`accumulate_map` for K parameter sets of one model and one extent in one pass over the table.
 
-    The K sets share the cone ``cone_deg`` and the Region-1 half-width
-    ``region1_halfwidth`` (so share which rows they skip); ``params`` is (K, n_params).
-    The sums are cell-major with the K sets innermost (``logodds`` (parts, n_cells, K),
-    ``count``/``total``/``total_sq`` (n_cells, K)), and each row is three short loops
-    over the K sets: their P(s|O) (the coefficients are kept one column per set), their
-    odds, their moments. The loops index with unsigned offsets, so numba adds no
-    negative-index fix-up and LLVM turns each into vector code (``error_model="numpy"``:
-    no zero-division branch; a P(s|O) of 1, which makes the per-set kernel raise, raises
-    here too). Set k gets exactly the updates, in the same order, that
-    :func:`accumulate_map` gives it alone: a P(s|O) of 0.5 multiplies its odds by exactly
-    1 and adds exactly 0, as a skip does there. Same rounding, same maps.
+    The K sets (rows of ``params``) share the cone ``cone_deg`` and the Region-1
+    half-width ``region1_halfwidth``, so they skip the same rows. Set k's results go to
+    row ``members[k]`` of ``logodds`` (sets, parts, n_cells) and of ``count``, ``total``
+    and ``total_sq`` (sets, n_cells).
+
+    While the pass runs, the sums are cell-major with the K sets innermost, and each row
+    is three short loops over the K sets: their P(s|O) (the coefficients are kept one
+    column per set), their odds, their moments. The loops index with unsigned offsets,
+    so numba adds no negative-index fix-up and LLVM turns each into vector code
+    (``error_model="numpy"``: no zero-division branch; a P(s|O) of 1, which makes the
+    per-set kernel raise, raises here too). Set k gets exactly the updates, in the same
+    order, that :func:`accumulate_map` gives it alone: a P(s|O) of 0.5 multiplies its
+    odds by exactly 1 and adds exactly 0, as a skip does there. Same rounding, same maps.
     """
-    parts = logodds.shape[0]
-    n_cells = logodds.shape[1]
+    parts = logodds.shape[1]
+    n_cells = logodds.shape[2]
     n_sets = params.shape[0]
     width = np.uint64(n_sets)
-    odds = np.ones(logodds.size)
-    logodds_flat = logodds.reshape(-1)
-    count_flat = count.reshape(-1)
-    total_flat = total.reshape(-1)
-    total_sq_flat = total_sq.reshape(-1)
+    odds = np.ones(parts * n_cells * n_sets)
+    folded = np.zeros(parts * n_cells * n_sets)  # the log-odds folded out of the odds so far
+    size = n_cells * n_sets if moments else 0
+    seen, sums, sums_sq = np.zeros(size), np.zeros(size), np.zeros(size)
     column = np.empty(N_COEFFICIENTS)
     coefficients = np.empty((N_COEFFICIENTS, n_sets))
     p = np.empty(n_sets)
@@ -136,15 +137,27 @@ def accumulate_maps(code, params, cone_deg, region1_halfwidth, offsets, cell, r,
                     if o > ODDS_FOLD_HIGH or o < ODDS_FOLD_LOW:
                         if o == math.inf:
                             raise ZeroDivisionError("division by zero")  # P(s|O) = 1, as accumulate_map
-                        logodds_flat[base + k] += _log_odds(o)
+                        folded[base + k] += _log_odds(o)
                         odds[base + k] = 1.0
             if moments:
                 at = np.uint64(cell[j] * n_sets)
                 for k in range(width):
                     d = p[k] - 0.5
-                    count_flat[at + k] += p[k] != 0.5
-                    total_flat[at + k] += d
-                    total_sq_flat[at + k] += d * d
-    for q in range(odds.size):
-        if odds[q] != 1.0:
-            logodds_flat[q] += _log_odds(odds[q])
+                    seen[at + k] += p[k] != 0.5
+                    sums[at + k] += d
+                    sums_sq[at + k] += d * d
+    for part in range(parts):
+        for c in range(n_cells):
+            at = (part * n_cells + c) * n_sets
+            for k in range(n_sets):
+                value = folded[at + k]
+                if odds[at + k] != 1.0:
+                    value += _log_odds(odds[at + k])
+                logodds[members[k], part, c] = value
+    if moments:
+        for c in range(n_cells):
+            for k in range(n_sets):
+                at = c * n_sets + k
+                count[members[k], c] = np.int64(seen[at])
+                total[members[k], c] = sums[at]
+                total_sq[members[k], c] = sums_sq[at]

@@ -81,9 +81,11 @@ def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)
 
 
-#: Cells x sets of one batch of :func:`build_maps`: bounds its state (about 7 float64 per
-#: cell and set: odds and log-odds of two parts, three moments), 28 MiB whatever the grid.
-BATCH_CELLS = 2**19
+#: Cells x sets of one batch of :func:`build_maps`: bounds its memory, whatever the grid
+#: (12 float64 per cell and set: the kernel's odds and folded log-odds of two parts and
+#: three moments, and the results' two parts and three moments), 96 MiB: K <= 104 sets
+#: at 100 x 100 cells, 26 at 200 x 200, 6 at 400 x 400.
+BATCH_CELLS = 2**20
 
 
 def batch_size(n_cells: int) -> int:
@@ -133,18 +135,9 @@ def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = Tru
     out = EvidenceMaps(table.grid, np.empty((k, parts, n)), np.zeros((k, n), dtype=np.int64),
                        np.zeros((k, n)), np.zeros((k, n)))
     for extent, members in _by_extent(models).items():
-        size = len(members)
-        logodds = np.zeros((parts, n, size))
-        count = np.zeros((n, size), dtype=np.int64)
-        total = np.zeros((n, size))
-        total_sq = np.zeros((n, size))
         kernel(code, np.array([models[i].params() for i in members], dtype=np.float64), *extent,
                table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
-               logodds, moments, count, total, total_sq)
-        out.part_logodds[members] = logodds.transpose(2, 0, 1)
-        out.count[members] = count.T
-        out.total[members] = total.T
-        out.total_sq[members] = total_sq.T
+               np.array(members, dtype=np.int64), out.part_logodds, moments, out.count, out.total, out.total_sq)
     return out
 
 

@@ -25,6 +25,7 @@ from ._validate import MetricInputError, as_float_array, as_truth, check_int, ch
 from .noise import _check_window
 from .truth import MAP_SCORE_CLIP
 from .vsdns import UNKNOWN_VALUE as UNKNOWN
+from .vsdns import literal_sigma_from_moments, sigma_from_moments
 
 __all__ = [
     "BLOCK_CELLS",
@@ -38,6 +39,8 @@ __all__ = [
     "mean_entropy_many",
     "map_score_many",
     "baron_correlation_many",
+    "vsdns_many",
+    "literal_vsdns_many",
     "occupied_f1_many",
 ]
 
@@ -291,3 +294,23 @@ def _dilate(masks: np.ndarray, k: int) -> np.ndarray:
         return masks.copy()
     size = (1, 2 * k + 1, 2 * k + 1)
     return ndimage.maximum_filter(masks.astype(np.uint8), size=size, mode="constant", cval=0) > 0
+
+
+def vsdns_many(count, total, total_sq) -> np.ndarray:
+    """``vsdns.vsdns_from_moments`` of each row of (K, cells) accumulators (column ``vsdns_seen``).
+
+    The sigmas of the whole stack come from one call; each map's mean of its non-zero
+    sigmas is taken as the per-map function takes it, so the values are equal.
+    """
+    return _nonzero_means(sigma_from_moments(count, total, total_sq))
+
+
+def literal_vsdns_many(count, total, total_sq, n_readings) -> np.ndarray:
+    """``vsdns.literal_vsdns_from_moments`` of each row of (K, cells) accumulators (column ``vsdns``)."""
+    return _nonzero_means(literal_sigma_from_moments(count, total, total_sq, n_readings))
+
+
+def _nonzero_means(sigma: np.ndarray) -> np.ndarray:
+    """Per row, the mean of the values above 0 (NaN for a row without any)."""
+    rows = sigma.reshape(sigma.shape[0], -1)
+    return np.array([row[row > 0.0].mean() if (row > 0.0).any() else np.nan for row in rows], dtype=np.float64)

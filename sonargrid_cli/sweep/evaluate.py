@@ -8,6 +8,7 @@ point (:func:`evaluate_point`, also the reference the batched rows equal).
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -112,6 +113,12 @@ class Task:
     fusions: tuple[str, ...] = ()  # every rule label of the sweep: decides the rule-measure columns
 
 
+def warm_up() -> int:
+    """A task that does nothing: a worker that runs it has imported this module (numba,
+    pandas, the package), which the sweep lets happen while it builds the tables."""
+    return os.getpid()
+
+
 # Per worker process: each table is loaded once per build. Workers outlive a sweep
 # (loky reuses them), and a later sweep may install new tables at the same path.
 _TABLES: dict[str, tuple[str, GeometryTable]] = {}
@@ -212,10 +219,10 @@ def _batch_measures(tables, models, truth, threshold, window) -> tuple[dict, np.
     k = len(models)
     noise = batched.derivative_noise_many(post_a, window)
     halves = batched.map_agreement_many(evidence.part_posteriors(0), evidence.part_posteriors(1), threshold)
-    moments = [evidence.moments(i) for i in range(k)]
+    moments = (evidence.count, evidence.total, evidence.total_sq)
     columns = {
-        "vsdns": (float, [literal_vsdns_from_moments(*m, n_readings) for m in moments]),
-        "vsdns_seen": (float, [vsdns_from_moments(*m) for m in moments]),
+        "vsdns": (float, batched.literal_vsdns_many(*moments, n_readings)),
+        "vsdns_seen": (float, batched.vsdns_many(*moments)),
         "noise_total": (float, noise.total),
         "noise_mean": (float, noise.mean),
         "noise_known": (float, noise.known),

@@ -20,7 +20,7 @@ from .. import __version__, compiled_cache
 from ..errors import InputError, ParameterError, SonargridError
 from . import chunks
 from .config import SweepConfig
-from .evaluate import Task, run_task, task_table_dirs
+from .evaluate import Task, run_task, task_table_dirs, warm_up
 from .prepare import load_logs, prepare, sweep_grid
 from .store import RunStore, RunWriteError, config_hash, file_hash, machine, now, versions
 from .watchdog import watch_parent
@@ -205,12 +205,24 @@ def _interrupted_in_preparation(store: RunStore, manifest: dict, config: SweepCo
 
 def _run(store: RunStore, manifest: dict, config: SweepConfig, run_dir: Path, jobs: int, backend: str,
          scheduler: str | None, progress: bool, task_size: int | None, started: float) -> SweepOutcome:
+    with contextlib.ExitStack() as workers:  # whatever happens, the backend is left
+        return _run_with(workers, store, manifest, config, run_dir, jobs, backend, scheduler, progress,
+                         task_size, started)
+
+
+def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, config: SweepConfig,
+              run_dir: Path, jobs: int, backend: str, scheduler: str | None, progress: bool,
+              task_size: int | None, started: float) -> SweepOutcome:
     from joblib import Parallel, delayed
     from tqdm import tqdm
 
     save_maps = bool(manifest["save_maps"])
     built = None
     try:
+        # The workers start, and import the package, while this process builds the tables.
+        workers.enter_context(_backend(backend, scheduler, jobs))
+        warming = Parallel(return_as="generator_unordered")(delayed(warm_up)() for _ in range(jobs))
+        workers.callback(_close_quietly, warming)
         t0 = time.perf_counter()
         built = store.new_table_dir()  # built apart, then renamed to tables/: never rewritten in place
         inputs = prepare(config, table_dir=built)
@@ -242,8 +254,10 @@ def _run(store: RunStore, manifest: dict, config: SweepConfig, run_dir: Path, jo
         pending = [int(i) for i in points.index if int(i) not in done]
         maps = store.maps(len(points), grid.shape) if save_maps else None
     except KeyboardInterrupt:
+        workers.close()
         return _interrupted_in_preparation(store, manifest, config, started)
     except Exception as exc:  # e.g. a malformed log: say so in the manifest; the run stays resumable
+        workers.close()
         manifest.update(status="failed", error=f"{type(exc).__name__}: {exc}", ended=now())
         store.write_manifest(manifest)
         raise
@@ -266,7 +280,9 @@ def _run(store: RunStore, manifest: dict, config: SweepConfig, run_dir: Path, jo
     bar = tqdm(total=len(points), initial=len(done), unit="map", desc=config.name, disable=not progress,
                file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
     try:
-        with _backend(backend, scheduler, jobs):
+        with workers:
+            for _ in warming:  # started before the tables: done by now, or nearly
+                pass
             results = Parallel(return_as="generator_unordered")(delayed(run_task)(t)
                                                                 for t in tasks)
             try:
@@ -279,9 +295,7 @@ def _run(store: RunStore, manifest: dict, config: SweepConfig, run_dir: Path, jo
                     computed += len(rows)
                     bar.update(len(rows))
             finally:  # stopped early (an error, Ctrl-C): cancel the rest now, quietly
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", UserWarning)  # joblib's "tasks executed but not used"
-                    results.close()
+                _close_quietly(results)
     except KeyboardInterrupt:
         interrupted = True
     except Exception as exc:  # e.g. a full disk: the manifest says so, the finished chunks are kept
@@ -312,6 +326,13 @@ def _run(store: RunStore, manifest: dict, config: SweepConfig, run_dir: Path, jo
         raise failure
     return SweepOutcome(run_dir, len(points), n_done, n_failed, computed, time.perf_counter() - started,
                         interrupted, n_missing, why)
+
+
+def _close_quietly(results) -> None:
+    """Close a joblib result generator, cancelling what it still runs, without joblib's warning."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # joblib's "tasks executed but not used", "cancelled"
+        results.close()
 
 
 def _record_measures(store: RunStore, manifest: dict, rows: list[dict], names: tuple[str, ...],

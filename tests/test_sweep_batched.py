@@ -59,9 +59,15 @@ def test_build_maps_equals_build_map_per_set_with_mixed_cones(tmp_path):
 
 
 def test_batch_size_bounds_the_state_by_cells():
-    assert batch_size(100 * 100) == 52
-    assert batch_size(400 * 400) == 3
-    assert batch_size(10**8) == 1
+    from sonargrid_cli.maps import BATCH_CELLS
+
+    assert BATCH_CELLS == 2**20  # the README's and maps' figures: 104 sets at 100 x 100, 6 at 400 x 400
+    assert batch_size(100 * 100) == 104
+    assert batch_size(400 * 400) == 6
+    assert batch_size(10**8) == 1  # a grid larger than the bound still gets one set per pass
+    for n in (1, 7, 10_000, 40_000, 160_000, 2**20, 2**20 + 1):
+        k = batch_size(n)
+        assert k == 1 or k * n <= BATCH_CELLS < (k + 1) * n
 
 
 def test_prepare_compiles_the_kernels_for_the_workers_memory_mapped_tables(tmp_path):

@@ -19,7 +19,6 @@ from sonargrid_cli.resources import CONFIGS_DIR
 from sonargrid_cli.yamlfile import read_yaml_file
 
 from .conftest import one_line_error, run_cli as run
-from .synthetic import room_log
 
 AMIGO = load_robot("amigo-sh")  # 8 sonars, 0-5 used
 

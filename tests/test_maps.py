@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from sonargrid_cli.cli import main
 from sonargrid_cli.errors import ParameterError
 from sonargrid_cli.geometry import Grid, Readings, build_table, fit_grid, sensor_readings
-from sonargrid_cli.logs import read_log, write_log
+from sonargrid_cli.logs import write_log
 from sonargrid_cli.maps import build_map
 from sonargrid_cli.models import ParameterizedModel, StandardModel
 

@@ -70,17 +70,19 @@ def test_batch_size_bounds_the_state_by_cells():
         assert k == 1 or k * n <= BATCH_CELLS < (k + 1) * n
 
 
-def test_prepare_compiles_the_kernels_for_the_workers_memory_mapped_tables(tmp_path):
+def test_warm_up_compiles_the_batched_kernel_for_the_workers_memory_mapped_tables(tmp_path):
     from sonargrid_cli.geometry import GeometryTable
-    from sonargrid_cli.kernels import accumulate_map, accumulate_maps
+    from sonargrid_cli.kernels import accumulate_maps
     from sonargrid_cli.models.evaluate import specialise
+    from sonargrid_cli.sweep.evaluate import warm_up
 
     config = load_config(make_config(tmp_path, steps=20))
     prepare(config, table_dir=tmp_path / "tables")
-    kernels = [specialise(k, make_model("proposed").code) for k in (accumulate_map, accumulate_maps)]
-    before = [set(k.signatures) for k in kernels]
+    assert warm_up(("proposed", "no-such-model")) > 0  # a model it cannot build is left to the points
+    kernel = specialise(accumulate_maps, make_model("proposed").code)
+    before = set(kernel.signatures)
     table = GeometryTable.load(tmp_path / "tables" / "a", mmap=True)  # as a worker loads it
-    model = make_model("proposed")
-    build_map(table, model, parts=2)
+    model = make_model("proposed", p5=10.0)
     build_maps(table, [model, model], moments=False)
-    assert [set(k.signatures) for k in kernels] == before  # nothing compiled anew
+    build_maps(table, [model], parts=2)
+    assert set(kernel.signatures) == before  # nothing compiled anew

@@ -15,9 +15,7 @@ from click.testing import CliRunner
 
 from sonargrid_cli.cli import main
 from sonargrid_cli.geometry import sensor_readings
-from sonargrid_cli.logs import read_log
 from sonargrid_cli.metrics import derivative_noise, map_agreement, vsdns
-from sonargrid_cli.models import ParameterizedModel
 from sonargrid_cli.sweep import load_config, run_sweep
 
 from .reference import proposed_p, reference_map

@@ -8,6 +8,7 @@ point (:func:`evaluate_point`, also the reference the batched rows equal).
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -15,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..geometry import GeometryTable
+from ..geometry import GeometryTable, Grid
 from ..fusion import rules
 from ..maps import batch_size, build_maps
 from ..metrics import batched
@@ -113,10 +114,34 @@ class Task:
     fusions: tuple[str, ...] = ()  # every rule label of the sweep: decides the rule-measure columns
 
 
-def warm_up() -> int:
-    """A task that does nothing: a worker that runs it has imported this module (numba,
-    pandas, the package), which the sweep lets happen while it builds the tables."""
+def warm_up(models: tuple[str, ...] = ()) -> int:
+    """The task each worker gets while the sweep builds its tables: by running it, the worker
+    has imported this module (numba, pandas, the package), and compiled, or loaded from
+    numba's cache, the batched Bayes kernel of each of ``models`` for the types of the
+    memory-mapped tables, so the compiling runs in the workers, beside the parent's.
+    """
+    for name in models:
+        compile_batched_kernel(name)
     return os.getpid()
+
+
+def compile_batched_kernel(model_name: str) -> None:
+    """Compile (or load) ``model_name``'s batched Bayes kernel on an empty read-only table.
+
+    Any valid parameter set will do (the model's defaults): only the argument types
+    matter. A model this process cannot build is left alone: its points record why.
+    """
+    from ..models import registry
+
+    try:
+        model = make_model(model_name, **registry.fill_log_facts(model_name, {}, 100.0, 0.1))
+    except Exception:  # e.g. a model registered in the sweep's process only: its points say so
+        return
+    arrays = [np.zeros(1, np.int64), np.zeros(0, np.int32), np.zeros(0), np.zeros(0), np.zeros(0),
+              np.zeros(0, bool), np.zeros(0, np.int64)]
+    for a in arrays:
+        a.flags.writeable = False  # as np.load(mmap_mode="r") gives them
+    build_maps(GeometryTable(Grid(1.0, 1, 1), 360.0, math.inf, *arrays), [model], parts=2)
 
 
 # Per worker process: each table is loaded once per build. Workers outlive a sweep

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -10,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError, SonargridError
+from ..errors import InputError
 from ..geometry import GeometryTable, Grid, build_table, sensor_readings
 from ..logs import SonarLog, read_log
 from ..fusion import rules
@@ -97,37 +96,6 @@ def complete_points(config: SweepConfig, logs: dict[str, SonarLog], grid: Grid) 
     return points, max_range_cells
 
 
-def compile_map_kernels(config: SweepConfig, points: pd.DataFrame, grid: Grid) -> None:
-    """Compile (or load from numba's cache) the Bayes map kernels of every model the sweep fuses by Bayes.
-
-    Run on an empty read-only table (the types of the workers' memory-mapped ones) while
-    the tables build, so the workers load the compiled kernel from the cache instead of
-    each compiling it. A point the model refuses is left to the workers to record.
-    """
-    from ..maps import build_map, build_maps
-
-    labels = config.labels()
-    offsets = np.zeros(1, dtype=np.int64)
-    arrays = [offsets, np.zeros(0, np.int32), np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0, bool),
-              np.zeros(0, np.int64)]
-    for a in arrays:
-        a.flags.writeable = False
-    empty = GeometryTable(grid, 360.0, math.inf, *arrays)
-    done = set()
-    for i in labels.index[labels["fusion"] == rules.BAYES.name]:
-        model_name = labels.at[i, "model"]
-        if model_name in done:
-            continue
-        params = {n: v for n, v in points.loc[i].items() if n in registry.get(model_name).parameters and v == v}
-        try:
-            model = registry.make_model(model_name, **params)
-        except SonargridError:
-            continue
-        build_map(empty, model, parts=2)
-        build_maps(empty, [model], parts=2)
-        done.add(model_name)
-
-
 def prepare(config: SweepConfig, table_dir: Path | None = None) -> SweepInputs:
     """Load, fit and build; with ``table_dir`` the tables are saved there for workers to memory-map."""
     logs = load_logs(config)
@@ -141,17 +109,21 @@ def prepare(config: SweepConfig, table_dir: Path | None = None) -> SweepInputs:
             table.save(Path(table_dir) / key)
         return table
 
-    with ThreadPoolExecutor(max_workers=len(logs) + 1) as pool:  # the table kernel releases the GIL
+    def scored_truth() -> np.ndarray | None:  # scored where log a's sonars could have seen, in the widest cone
+        if config.truth is None:
+            return None
+        return observable_truth(truth_on_grid(config.truth, logs["a"].header, grid), logs["a"], grid, cone)
+
+    # The table and visibility kernels release the GIL; the map kernels compile in the
+    # workers meanwhile (``evaluate.warm_up``).
+    with ThreadPoolExecutor(max_workers=len(logs) + 1) as pool:
         builds = [pool.submit(table_for, key) for key in logs]
-        compiled = pool.submit(compile_map_kernels, config, points, grid)  # meanwhile: one compile, not one per worker
+        truth_future = pool.submit(scored_truth)
         tables = dict(zip(logs, (b.result() for b in builds)))
-        compiled.result()
+        truth = truth_future.result()
     empty = [key for key, table in tables.items() if table.n_rows == 0]
     if empty:  # every map would be unknown: 0 known cells is an error, not a success
         raise InputError(config.source, f"grid: the grid ({grid.nx} x {grid.ny} cells of {grid.resolution} m at "
                          f"({grid.x0:g}, {grid.y0:g})) holds none of log {empty[0]}'s readings; grid.origin is in "
                          "the logs' frame (the robot starts at (0, 0)): move it, or leave it out to fit the grid")
-    truth = None
-    if config.truth is not None:  # scored where log a's sonars could have seen, in the sweep's widest cone
-        truth = observable_truth(truth_on_grid(config.truth, logs["a"].header, grid), logs["a"], grid, cone)
     return SweepInputs(logs, grid, tables, truth, points, max_range_cells, config.labels())

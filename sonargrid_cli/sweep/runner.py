@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from .. import __version__, compiled_cache
+from ..fusion import rules
 from ..errors import InputError, ParameterError, SonargridError
 from . import chunks
 from .config import SweepConfig
@@ -221,7 +222,9 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
     try:
         # The workers start, and import the package, while this process builds the tables.
         workers.enter_context(_backend(backend, scheduler, jobs))
-        warming = Parallel(return_as="generator_unordered")(delayed(warm_up)() for _ in range(jobs))
+        compile_first = tuple(sorted({run.model for run in config.runs if run.fusion == rules.BAYES.name}))
+        warming = Parallel(return_as="generator_unordered")(delayed(warm_up)(compile_first[i::jobs])
+                                                             for i in range(jobs))
         workers.callback(_close_quietly, warming)
         t0 = time.perf_counter()
         built = store.new_table_dir()  # built apart, then renamed to tables/: never rewritten in place

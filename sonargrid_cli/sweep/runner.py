@@ -95,7 +95,9 @@ def batch_order(pending: list[int], points: pd.DataFrame, labels: pd.DataFrame) 
         cone, halfwidth = entry.extent(columns)
         frame.loc[rows, "cone"] = np.broadcast_to(np.asarray(cone, float), len(rows))
         frame.loc[rows, "halfwidth"] = np.broadcast_to(np.asarray(halfwidth, float), len(rows))
-    order = frame.sort_values(["model", "fusion", "cone", "halfwidth"], kind="stable")
+    # Widest cones (the longest tasks) first: the last tasks are short, so no worker idles long at the end.
+    order = frame.sort_values(["model", "fusion", "cone", "halfwidth"], ascending=[True, True, False, True],
+                              kind="stable")
     return [int(i) for i in order.index]
 
 

@@ -28,7 +28,9 @@ def test_batched_rows_equal_the_per_set_rows_on_every_column(tmp_path):
     config = load_config(make_config(tmp_path, p5="[6, 15, 40]", steps=40))
     inputs = prepare(config, table_dir=tmp_path / "tables")
     order = batch_order(list(inputs.points.index), inputs.points, inputs.labels)
-    assert [inputs.points.at[i, "p5"] for i in order] == sorted(inputs.points["p5"])  # cones batch together
+    # extents batch together, the widest cone (the longest tasks) first
+    extents = [(inputs.points.at[i, "p5"], inputs.points.at[i, "p3"]) for i in order]
+    assert extents == sorted(extents, key=lambda e: (-e[0], e[1]))
     task = _task(tmp_path, tuple(inputs.tables), inputs, config, order)
     rows, maps = run_task(task)
     ref_rows, ref_maps = run_task(task, batch=False)

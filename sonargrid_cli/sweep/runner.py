@@ -24,7 +24,7 @@ from .config import SweepConfig
 from .evaluate import Task, run_task, task_table_dirs, warm_up
 from .prepare import load_logs, prepare, sweep_grid
 from .store import RunStore, RunWriteError, config_hash, file_hash, machine, now, versions
-from .watchdog import watch_parent
+from .watchdog import init_worker
 
 BACKENDS = ("loky", "dask")
 _PACKAGE = Path(__file__).resolve().parents[1]  # sonargrid_cli/: its compiled files are scanned
@@ -123,7 +123,7 @@ def _backend(backend: str, scheduler: str | None, jobs: int):
     from joblib import parallel_config
 
     if backend == "loky":  # each worker ends when this process does, even by SIGKILL
-        with parallel_config(backend="loky", n_jobs=jobs, initializer=watch_parent, initargs=(os.getpid(),)):
+        with parallel_config(backend="loky", n_jobs=jobs, initializer=init_worker, initargs=(os.getpid(),)):
             yield
         return
     try:

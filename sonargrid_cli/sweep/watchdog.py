@@ -1,4 +1,4 @@
-"""Workers that die with their sweep.
+"""Workers that die with their sweep, and keep their warm state while it runs.
 
 loky keeps idle workers alive for minutes and does not notice when the sweep's process is
 killed (SIGKILL runs no clean-up), leaving each worker's memory-mapped tables and maps
@@ -27,3 +27,19 @@ def watch_parent(parent: int) -> None:
         return
     threading.Thread(target=_watch, args=(parent,), name="sonargrid-watchdog", daemon=True).start()
 
+
+
+#: RSS growth (bytes) after a worker's first task that loky takes for a leak. The first
+#: task is the warm-up (imports only); the memory-mapped tables the later tasks touch
+#: count in RSS (93 MB for the paper's logs, 1.5 GB at 400 x 400 cells), and loky's
+#: default, 300 MB, restarted workers mid-sweep, losing their loaded kernels and tables.
+WORKER_GROWTH_ALLOWED = 2**40
+
+
+def init_worker(parent: int) -> None:
+    """The loky workers' initializer: watch the sweep (:func:`watch_parent`) and raise loky's
+    leak threshold to :data:`WORKER_GROWTH_ALLOWED` (a worker is ended with its sweep instead)."""
+    from joblib.externals.loky import process_executor
+
+    process_executor._MAX_MEMORY_LEAK_SIZE = WORKER_GROWTH_ALLOWED
+    watch_parent(parent)

@@ -122,11 +122,11 @@ def check(frame: pd.DataFrame, points: pd.DataFrame, measures: dict[str, str] | 
     errors = frame.loc[~ok, "error"]
     if (errors.str.len() == 0).any():
         raise BadChunk("an empty 'error'")
-    for name, want in (measures or {}).items():
-        if want not in ("integer", "float"):
-            continue
-        values = frame.loc[ok, name].to_numpy(float)
+    numeric = [name for name, want in (measures or {}).items() if want in ("integer", "float")]
+    block = frame.loc[ok, numeric].to_numpy(float)  # one selection: a .loc per column took most of a resume
+    for i, name in enumerate(numeric):
+        values = block[:, i]
         if np.isinf(values).any():
             raise BadChunk(f"an infinite {name!r}")
-        if want == "integer" and not (np.isfinite(values).all() and (values == np.round(values)).all()):
+        if measures[name] == "integer" and not (np.isfinite(values).all() and (values == np.round(values)).all()):
             raise BadChunk(f"{name!r} is not a whole number in a row without 'error'")

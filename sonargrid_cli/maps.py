@@ -111,8 +111,19 @@ class EvidenceMaps:
         """The K maps of the readings of firing cycles ``part, part + parts, ...``, (K, ny, nx)."""
         return posterior(self.part_logodds[:, part]).reshape(-1, *self.grid.shape)
 
-    def moments(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self.count[k], self.total[k], self.total_sq[k]
+    @property
+    def moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The (K, cells) count, sum and sum of squares VSDNS needs."""
+        return self.count, self.total, self.total_sq
+
+    @property
+    def sampled_cells(self) -> np.ndarray:
+        """Per map, the cells that got at least one value other than 0.5, (K,)."""
+        return np.count_nonzero(self.count, axis=1)
+
+    def measures(self) -> dict:
+        """The rule's own measures: Bayes has none."""
+        return {}
 
 
 def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = True) -> EvidenceMaps:

@@ -338,3 +338,27 @@ def test_himm_refuses_a_table_too_narrow():
         build_himm_map(build_table(readings, ROW_GRID, 10.0, 1.0))
     with pytest.raises(ParameterError, match="Region 1"):
         build_himm_map(build_table(readings, ROW_GRID, 15.0, 0.5))
+
+
+def test_batched_ds_kernel_counts_total_conflict_as_the_per_set_kernel():
+    # called with max_occupied = 1 (the class refuses it): the first reading (s = 0.25 cells)
+    # gives the sensor's own cell P = 1, certain O; the second (s = 8 cells) P = 0, certain E: K = 1
+    from sonargrid_cli.fusion.dempster import accumulate_ds_many
+
+    readings = Readings(np.array([5.5, 5.5]) * 0.125, np.array([10.5, 10.5]) * 0.125, np.zeros(2),
+                        np.array([0.03125, 1.0]), np.zeros(2, bool))
+    table = build_table(readings, ROW_GRID, 15.0, 1.0)
+    params = np.array([[15.0, 0.5, 1.0, 50.0], [15.0, 0.5, 0.98, 50.0]])
+    n, cell = ROW_GRID.n_cells, 10 * 20 + 5
+    args = (table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle)
+    many = (np.zeros((2, 1, n, 3)), np.zeros((2, 1, n)), np.zeros((2, 1, n), np.int64), np.zeros((2, 1), np.int64))
+    accumulate_ds_many(StandardModel.code, params, 15.0, 0.5, *args, 1, np.array([1, 0]), *many)
+    for k, member in ((0, 1), (1, 0)):
+        masses = np.zeros((1, n, 3))
+        masses[0, :, 2] = 1.0
+        one = (masses, np.zeros((1, n)), np.zeros((1, n), np.int64), np.zeros(1, np.int64))
+        accumulate_ds(StandardModel.code, params[k], 15.0, 0.5, *args, 1, *one)
+        for got, want in zip(many, one):
+            assert np.array_equal(got[member], want)
+    assert many[3][1, 0] == 1 and many[0][1, 0, cell].tolist() == [1.0, 0.0, 0.0]  # the K = 1 set keeps its O
+    assert many[3][0, 0] == 0  # max_occupied 0.98: no total conflict

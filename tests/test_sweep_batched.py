@@ -1,9 +1,10 @@
-"""The batched Bayes evaluation (one pass per batch of sets) gives the per-set rows, column for column."""
+"""The batched evaluation (Bayes, Dempster-Shafer: one pass per batch of sets) gives the per-set rows, column for column."""
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from sonargrid_cli.maps import batch_size, build_map, build_maps
 from sonargrid_cli.models import make_model
@@ -21,11 +22,13 @@ def _task(tmp_path, keys, inputs, config, order):
     return Task(task_table_dirs(tmp_path, keys), str(tmp_path / "truth.npy"), config.model,
                 tuple(points.columns), tuple(order), tuple(tuple(float(v) for v in points.loc[i]) for i in order),
                 config.metrics.threshold, tuple(config.metrics.window), True, "b1",
-                tuple((labels.at[i, "model"], labels.at[i, "fusion"]) for i in order), ("bayes",))
+                tuple((labels.at[i, "model"], labels.at[i, "fusion"]) for i in order),
+                tuple(dict.fromkeys(labels["fusion"])))
 
 
-def test_batched_rows_equal_the_per_set_rows_on_every_column(tmp_path):
-    config = load_config(make_config(tmp_path, p5="[6, 15, 40]", steps=40))
+@pytest.mark.parametrize("fusion", ["bayes", "dempster-shafer"])
+def test_batched_rows_equal_the_per_set_rows_on_every_column(tmp_path, fusion):
+    config = load_config(make_config(tmp_path, p5="[6, 15, 40]", steps=40, extra=f"fusion: {fusion}\n"))
     inputs = prepare(config, table_dir=tmp_path / "tables")
     order = batch_order(list(inputs.points.index), inputs.points, inputs.labels)
     # extents batch together, the widest cone (the longest tasks) first
@@ -36,7 +39,9 @@ def test_batched_rows_equal_the_per_set_rows_on_every_column(tmp_path):
     ref_rows, ref_maps = run_task(task, batch=False)
     got, want = pd.DataFrame(rows), pd.DataFrame(ref_rows)
     assert list(got.columns) == list(want.columns) and len(got) == 24
-    assert got["error"].isna().all()
+    assert got["error"].isna().all() and set(got["fusion"]) == {fusion}
+    if fusion == "dempster-shafer":  # the rule's own columns, batched too
+        assert got["ds_total_conflict"].notna().all() and got["vsdns"].isna().all()
     for name in want.columns:
         if name in ("build_ms", "error", "model", "fusion"):
             continue
@@ -88,3 +93,23 @@ def test_warm_up_compiles_the_batched_kernel_for_the_workers_memory_mapped_table
     build_maps(table, [model, model], moments=False)
     build_maps(table, [model], parts=2)
     assert set(kernel.signatures) == before  # nothing compiled anew
+
+
+def test_build_ds_maps_equals_build_ds_map_per_set(tmp_path):
+    from sonargrid_cli.fusion.dempster import build_ds_map, build_ds_maps
+
+    config = load_config(make_config(tmp_path, steps=30))
+    table = prepare(config).tables["a"]
+    models = [make_model("proposed", p1=1 - p4, p2=p2, p3=p3, p4=p4, p5=p5)
+              for p5, p3 in ((40, 1.5), (6, 0.25)) for p4 in (0.95, 0.98) for p2 in (0.0, 0.2)]
+    for parts in (1, 2):
+        batch = build_ds_maps(table, models, parts=parts)
+        for k, model in enumerate(models):
+            one = build_ds_map(table, model, parts=parts)
+            assert np.array_equal(batch.masses[k], one.masses)
+            assert np.array_equal(batch.conflict[k], one.conflict) and np.array_equal(batch.updates[k], one.updates)
+            assert np.array_equal(batch.total_conflict_events[k], one.total_conflict_events)
+            assert np.array_equal(batch.posteriors()[k], one.posterior())
+            assert {n: v[k] for n, v in batch.measures().items()} == one.measures()
+        if parts == 2:
+            assert np.array_equal(batch.part_posteriors(1)[0], build_ds_map(table, models[0], parts=2).part_posterior(1))

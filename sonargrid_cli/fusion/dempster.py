@@ -96,6 +96,87 @@ def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, a
                 _update(masses, conflict, updates, events, part, c, o2, e2, u2)
 
 
+@njit(cache=True, error_model="numpy")
+def accumulate_ds_many(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
+                       parts, members, masses, conflict, updates, events):
+    """:func:`accumulate_ds` for K parameter sets of one model and one extent in one pass.
+
+    Set k's results go to row ``members[k]`` of ``masses`` (sets, rows, cells, 3),
+    ``conflict`` and ``updates`` (sets, rows, cells) and ``events`` (sets, rows). While
+    the pass runs the state is cell-major with the K sets innermost and each row's K
+    updates are one vector loop (unsigned offsets, no zero-division branch: a division
+    whose result a select then discards, as for ``norm <= 0``, cannot raise). A P(s|O)
+    of 0.5, skipped by :func:`accumulate_ds`, leaves the set's state as it was (a
+    select, not Dempster's rule with a vacuous mass, whose renormalisation could round).
+    Each set gets :func:`accumulate_ds`'s operations in its order: the same masses.
+    """
+    n_cells = masses.shape[2]
+    n_sets = params.shape[0]
+    rows = masses.shape[1]
+    width = np.uint64(n_sets)
+    size = rows * n_cells * n_sets
+    mo, me, mu = np.zeros(size), np.zeros(size), np.ones(size)
+    k_sum = np.zeros(size)
+    n_updates = np.zeros(size, dtype=np.int64)
+    n_events = np.zeros(rows * n_sets, dtype=np.int64)
+    column = np.empty(N_COEFFICIENTS)
+    coefficients = np.empty((N_COEFFICIENTS, n_sets))
+    p = np.empty(n_sets)
+    for i in range(offsets.size - 1):
+        s_i = s[i]
+        part_row = 1 + cycle[i] % parts
+        reach = s_i if free[i] else s_i + region1_halfwidth
+        for k in range(n_sets):
+            reading_coefficients(code, params[k], s_i, free[i], column)
+            for q in range(N_COEFFICIENTS):
+                coefficients[q, k] = column[q]
+        for j in range(offsets[i], offsets[i + 1]):
+            a = alpha[j]
+            if a > cone_deg:
+                break
+            r_j = r[j]
+            if r_j > reach:
+                continue
+            for k in range(n_sets):
+                p[k] = cell_value(code, coefficients, k, r_j, a)
+            for target in range(2 if parts > 1 else 1):
+                m = 0 if target == 0 else part_row
+                base = np.uint64((m * n_cells + cell[j]) * n_sets)
+                ev = np.uint64(m * n_sets)
+                for k in range(width):
+                    pk = p[k]
+                    active = pk != 0.5
+                    occupied = pk > 0.5
+                    o2 = 2.0 * pk - 1.0 if occupied else 0.0
+                    e2 = 0.0 if occupied else 1.0 - 2.0 * pk
+                    u2 = 2.0 - 2.0 * pk if occupied else 2.0 * pk
+                    o1, e1, u1 = mo[base + k], me[base + k], mu[base + k]
+                    o = o1 * o2 + o1 * u2 + u1 * o2
+                    e = e1 * e2 + e1 * u2 + u1 * e2
+                    u = u1 * u2
+                    norm = o + e + u
+                    defined = norm > 0.0
+                    kk = o1 * e2 + e1 * o2 if defined else 1.0
+                    keep = (pk == 0.5) | (norm <= 0.0)  # skipped, or total conflict: unchanged
+                    mo[base + k] = o1 if keep else o / norm
+                    me[base + k] = e1 if keep else e / norm
+                    mu[base + k] = u1 if keep else u / norm
+                    k_sum[base + k] += kk if active else 0.0
+                    n_updates[base + k] += active
+                    n_events[ev + k] += (pk != 0.5) & (kk == 1.0)
+    for m in range(rows):
+        for c in range(n_cells):
+            at = (m * n_cells + c) * n_sets
+            for k in range(n_sets):
+                masses[members[k], m, c, 0] = mo[at + k]
+                masses[members[k], m, c, 1] = me[at + k]
+                masses[members[k], m, c, 2] = mu[at + k]
+                conflict[members[k], m, c] = k_sum[at + k]
+                updates[members[k], m, c] = n_updates[at + k]
+        for k in range(n_sets):
+            events[members[k], m] = n_events[m * n_sets + k]
+
+
 def pignistic(masses: np.ndarray) -> np.ndarray:
     """BetP(O) = m(O) + m(U) / 2 of masses (..., 3)."""
     return masses[..., 0] + masses[..., 2] / 2.0
@@ -174,3 +255,67 @@ def build_ds_map(table: GeometryTable, model, parts: int = 1) -> DempsterMap:
                   table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
                   parts, masses, conflict, updates, events)
     return DempsterMap(table.grid, parts, masses, conflict, updates, events)
+
+
+@dataclass(frozen=True)
+class DempsterMaps:
+    """K Dempster-Shafer maps of one model: :class:`DempsterMap`'s arrays with a leading set axis."""
+
+    grid: Grid
+    parts: int
+    masses: np.ndarray  # (K, rows, cells, 3)
+    conflict: np.ndarray  # (K, rows, cells)
+    updates: np.ndarray  # (K, rows, cells)
+    total_conflict_events: np.ndarray  # (K, rows)
+
+    def posteriors(self) -> np.ndarray:
+        """The K pignistic maps, (K, ny, nx)."""
+        return pignistic(self.masses[:, 0]).reshape(-1, *self.grid.shape)
+
+    def part_posteriors(self, part: int) -> np.ndarray:
+        """The K maps of the readings of firing cycles ``part, part + parts, ...``, (K, ny, nx)."""
+        if not 0 <= part < self.parts:
+            raise ValueError(f"part must lie in [0, {self.parts}) (got {part})")
+        row = 0 if self.parts == 1 else 1 + part
+        return pignistic(self.masses[:, row]).reshape(-1, *self.grid.shape)
+
+    @property
+    def sampled_cells(self) -> np.ndarray:
+        return np.count_nonzero(self.updates[:, 0], axis=1)
+
+    moments = None  # as DempsterMap: VSDNS is a Bayes measure here
+
+    def measures(self) -> dict[str, np.ndarray]:
+        """:meth:`DempsterMap.measures` of each map, name -> (K,) values."""
+        total = self.conflict[:, 0].sum(axis=1)
+        n = self.updates[:, 0].sum(axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mean = np.where(n > 0, total / np.maximum(n, 1), np.nan)
+        return {"ds_total_conflict": total, "ds_mean_conflict": mean,
+                "ds_total_conflict_events": self.total_conflict_events[:, 0].astype(np.float64)}
+
+
+def build_ds_maps(table: GeometryTable, models, parts: int = 1) -> DempsterMaps:
+    """:func:`build_ds_map` of each of ``models`` (one model class), a pass per extent."""
+    if parts < 1:
+        raise ValueError(f"parts must be >= 1 (got {parts})")
+    codes = {m.code for m in models}
+    if len(codes) != 1:
+        raise ValueError(f"build_ds_maps fuses sets of one model (got codes {sorted(codes)})")
+    for m in models:
+        table.check_serves(m.cone_deg, m.region1_halfwidth)
+    code = codes.pop()
+    kernel = specialise(accumulate_ds_many, code)
+    rows = 1 if parts == 1 else parts + 1
+    n, k = table.grid.n_cells, len(models)
+    out = DempsterMaps(table.grid, parts, np.empty((k, rows, n, 3)), np.empty((k, rows, n)),
+                       np.empty((k, rows, n), dtype=np.int64), np.empty((k, rows), dtype=np.int64))
+    groups: dict[tuple[float, float], list[int]] = {}
+    for i, m in enumerate(models):
+        groups.setdefault((float(m.cone_deg), float(m.region1_halfwidth)), []).append(i)
+    for extent, members in groups.items():
+        kernel(code, np.array([models[i].params() for i in members], dtype=np.float64), *extent,
+               table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
+               parts, np.array(members, dtype=np.int64), out.masses, out.conflict, out.updates,
+               out.total_conflict_events)
+    return out

@@ -1,9 +1,10 @@
 """Sweep points: build their maps and compute every measure. Runs inside the workers.
 
-Points fused by Bayes are evaluated in batches of one model and one cone
-(``maps.build_maps``: one pass over each table for the batch, the cheap measures
-over the batch's stack of maps by ``metrics.batched``); every other rule point by
-point (:func:`evaluate_point`, also the reference the batched rows equal).
+Points fused by Bayes or Dempster-Shafer are evaluated in batches of one rule, one
+model and one cone (``maps.build_maps``, ``fusion.dempster.build_ds_maps``: one pass
+over each table per extent, the cheap measures over the batch's stack of maps by
+``metrics.batched``); HIMM point by point (:func:`evaluate_point`, also the reference
+the batched rows equal).
 """
 
 from __future__ import annotations
@@ -169,8 +170,8 @@ def run_task(task: Task, batch: bool = True):
              for point, values, (model, fusion) in zip(task.points, task.values, labels)]
     results: dict[int, tuple[dict, np.ndarray | None]] = {}
     if batch:
-        for group in _bayes_batches(items, tables["a"].grid.n_cells):
-            results.update(_evaluate_batch(tables, group, truth, task.threshold, task.window))
+        for fusion, group in _batches(items, tables["a"].grid.n_cells):
+            results.update(_evaluate_batch(tables, fusion, group, truth, task.threshold, task.window))
     rows, maps = [], []
     for point, params, model, fusion in items:
         if point in results:
@@ -197,32 +198,42 @@ def _evaluate_one(tables, model, params, truth, threshold, window, fusion):
         return {"error": f"{type(exc).__name__}: {exc}"}, None
 
 
-def _bayes_batches(items, n_cells: int):
-    """The Bayes points of ``items`` whose model accepts them, as batches of one model and one
-    cone (rows beyond a batch's widest cone are skipped), at most ``maps.batch_size`` each."""
+def _batched_builders() -> dict:
+    """The rules whose maps are built K sets at a time: rule name -> ``builder(table, models, parts, moments)``."""
+    from ..fusion.dempster import build_ds_maps
+
+    return {rules.BAYES.name: lambda table, models, parts, moments: build_maps(table, models, parts, moments),
+            rules.DEMPSTER_SHAFER.name: lambda table, models, parts, moments: build_ds_maps(table, models, parts)}
+
+
+def _batches(items, n_cells: int):
+    """The points of ``items`` under a batched rule whose model accepts them, as batches of one
+    rule, one model and one cone (rows beyond a batch's widest cone are skipped), at most
+    ``maps.batch_size`` each: ``(fusion, [(point, model), ...])``."""
+    batched_rules = _batched_builders()
     groups: dict[tuple, list] = {}
     for point, params, model_name, fusion in items:
-        if fusion != rules.BAYES.name:
+        if fusion not in batched_rules:
             continue
         try:
             model = make_model(model_name, **_own(params))
         except Exception:  # left to evaluate_point, which records why
             continue
-        groups.setdefault((model_name, float(model.cone_deg)), []).append((point, model))
+        groups.setdefault((fusion, model_name, float(model.cone_deg)), []).append((point, model))
     size = batch_size(n_cells)
-    for group in groups.values():
+    for (fusion, _, _), group in groups.items():
         for i in range(0, len(group), size):
-            yield group[i:i + size]
+            yield fusion, group[i:i + size]
 
 
-def _evaluate_batch(tables, group, truth, threshold, window) -> dict[int, tuple[dict, np.ndarray]]:
-    """:func:`evaluate_point` of a batch of Bayes points (``(point, model)`` pairs of one model),
-    row for row; the batch's time is shared out evenly in ``build_ms``. If the batch fails
-    (e.g. a cone wider than the table), the points are left to :func:`evaluate_point`."""
+def _evaluate_batch(tables, fusion, group, truth, threshold, window) -> dict[int, tuple[dict, np.ndarray]]:
+    """:func:`evaluate_point` of a batch of points of one rule (``(point, model)`` pairs of one
+    model), row for row; the batch's time is shared out evenly in ``build_ms``. If the batch
+    fails (e.g. a cone wider than the table), the points are left to :func:`evaluate_point`."""
     start = time.perf_counter()
     points, models = [p for p, _ in group], [m for _, m in group]
     try:
-        columns, post_a = _batch_measures(tables, models, truth, threshold, window)
+        columns, post_a = _batch_measures(tables, fusion, models, truth, threshold, window)
     except Exception:
         return {}
     build_ms = (time.perf_counter() - start) * 1000.0 / len(points)
@@ -235,30 +246,31 @@ def _evaluate_batch(tables, group, truth, threshold, window) -> dict[int, tuple[
     return out
 
 
-def _batch_measures(tables, models, truth, threshold, window) -> tuple[dict, np.ndarray]:
-    """Every measure column of K Bayes maps, name -> (int or float, (K,) values), and map a's stack."""
+def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[dict, np.ndarray]:
+    """Every measure column of K maps of one rule, name -> (int or float, (K,) values), and map a's stack."""
+    build = _batched_builders()[fusion]
     table = tables["a"]
-    evidence = build_maps(table, models, parts=2)
+    evidence = build(table, models, 2, True)
     post_a = evidence.posteriors()
     n_readings = table.n_readings
     k = len(models)
     noise = batched.derivative_noise_many(post_a, window)
     halves = batched.map_agreement_many(evidence.part_posteriors(0), evidence.part_posteriors(1), threshold)
-    moments = (evidence.count, evidence.total, evidence.total_sq)
+    moments = evidence.moments
     columns = {
-        "vsdns": (float, batched.literal_vsdns_many(*moments, n_readings)),
-        "vsdns_seen": (float, batched.vsdns_many(*moments)),
+        "vsdns": (float, [np.nan] * k if moments is None else batched.literal_vsdns_many(*moments, n_readings)),
+        "vsdns_seen": (float, [np.nan] * k if moments is None else batched.vsdns_many(*moments)),
         "noise_total": (float, noise.total),
         "noise_mean": (float, noise.mean),
         "noise_known": (float, noise.known),
         "entropy": (float, batched.mean_entropy_many(post_a)),
         "half_agreement": (float, halves.agreement),
         "known_cells": (int, _known(post_a)),
-        "sampled_cells": (int, np.count_nonzero(evidence.count, axis=1)),
+        "sampled_cells": (int, evidence.sampled_cells),
         "n_readings": (int, [n_readings] * k),
     }
     if "b" in tables:
-        post_b = build_maps(tables["b"], models, moments=False).posteriors()
+        post_b = build(tables["b"], models, 1, False).posteriors()
         agree = batched.map_agreement_many(post_a, post_b, threshold)
         occupied = batched.occupied_agreement_many(post_a, post_b, threshold)
         columns.update(agree_positive=(int, agree.positive), agree_negative=(int, agree.negative),
@@ -274,6 +286,7 @@ def _batch_measures(tables, models, truth, threshold, window) -> tuple[dict, np.
                        occupied_f1=(float, batched.occupied_f1_many(post_a, occupied, threshold,
                                                                     observable=observable)),
                        observable_cells=(int, [int(np.count_nonzero(observable))] * k))
+    columns.update({name: (float, values) for name, values in evidence.measures().items()})
     return columns, post_a
 
 

@@ -12,6 +12,10 @@ import numpy as np
 from numba import njit
 
 
+#: Degrees beyond the cone within which a cell is left to the atan2 (rounding of the cheap test).
+CONE_MARGIN_DEG = 0.5
+
+
 @njit(cache=True, nogil=True)
 def _cell_window(c, reach, n):
     """First and one-past-last cell index whose centre lies within ``reach`` of ``c`` (cell units)."""
@@ -22,13 +26,17 @@ def _cell_window(c, reach, n):
 
 @njit(cache=True, nogil=True)
 def _cone_cells(cx, cy, heading, reach, cone_deg, nx, ny, cell, r, alpha, start):
-    """Visit the cells whose centres lie within ``reach`` and ``cone_deg`` of a sensor.
-
-    With ``start < 0`` only counts them; otherwise writes them from ``start`` on.
+    """Write the cells whose centres lie within ``reach`` and ``cone_deg`` of a sensor from ``start`` on; their number.
+    A cell clearly outside a cone narrower than 89 degrees (behind the sensor, or off
+    the axis by more than the cone plus :data:`CONE_MARGIN_DEG`) is rejected before the
+    atan2, which most of the reach's bounding box is; every other cell is decided by the
+    atan2 as before, so the rows are the same to the bit.
     """
     ux, uy = math.cos(heading), math.sin(heading)
     x_lo, x_hi = _cell_window(cx, reach, nx)
     y_lo, y_hi = _cell_window(cy, reach, ny)
+    narrow = cone_deg < 89.0
+    slope = math.tan(math.radians(min(cone_deg + CONE_MARGIN_DEG, 89.5)))
     n = 0
     for iy in range(y_lo, y_hi):
         dy = iy + 0.5 - cy
@@ -40,46 +48,54 @@ def _cone_cells(cx, cy, heading, reach, cone_deg, nx, ny, cell, r, alpha, start)
             if dist == 0.0:
                 angle = 0.0
             else:
-                angle = abs(math.degrees(math.atan2(ux * dy - uy * dx, ux * dx + uy * dy)))
+                along = ux * dx + uy * dy
+                across = ux * dy - uy * dx
+                if narrow and (along <= 0.0 or abs(across) > slope * along):
+                    continue  # angle >= 90, or above the cone by about the margin: outside
+                angle = abs(math.degrees(math.atan2(across, along)))
             if angle > cone_deg:
                 continue
-            if start >= 0:
-                cell[start + n] = iy * nx + ix
-                r[start + n] = dist
-                alpha[start + n] = angle
+            cell[start + n] = iy * nx + ix
+            r[start + n] = dist
+            alpha[start + n] = angle
             n += 1
     return n
 
 
 @njit(cache=True, nogil=True)
-def build_cone_table(cx, cy, heading, reach, cone_deg, nx, ny):
+def build_cone_table(cx, cy, heading, reach, cone_deg, nx, ny, capacity=0):
     """Rows (cell, r, alpha) of every reading's cone, rows of each reading sorted by alpha.
 
     Sorting by alpha makes the cone of any narrower half-width a prefix of each reading's rows.
+    One pass over the readings: the rows go into buffers of ``capacity`` rows (0: sized
+    from the cones' areas), grown when a reading's bounding box might not fit, and
+    trimmed at the end.
     """
     n_readings = cx.size
     offsets = np.zeros(n_readings + 1, dtype=np.int64)
-    dummy_i = np.empty(0, dtype=np.int32)
-    dummy_f = np.empty(0, dtype=np.float64)
+    expected = 1024
+    widest = 0
     for k in range(n_readings):
-        offsets[k + 1] = offsets[k] + _cone_cells(cx[k], cy[k], heading[k], reach[k], cone_deg,
-                                                  nx, ny, dummy_i, dummy_f, dummy_f, -1)
-    total = offsets[n_readings]
-    cell = np.empty(total, dtype=np.int32)
-    r = np.empty(total, dtype=np.float64)
-    alpha = np.empty(total, dtype=np.float64)
-    width = 0
+        expected += int(math.pi * reach[k] * reach[k] * min(cone_deg, 180.0) / 180.0 + 4.0 * reach[k]) + 8
+        widest = max(widest, _box_cells(cx[k], cy[k], reach[k], nx, ny))
+    if capacity > 0:
+        expected = capacity
+    cell = np.empty(expected, dtype=np.int32)
+    r = np.empty(expected, dtype=np.float64)
+    alpha = np.empty(expected, dtype=np.float64)
+    order = np.empty(widest, dtype=np.int64)
+    spare = np.empty(widest, dtype=np.int64)
+    cell_tmp = np.empty(widest, dtype=np.int32)
+    r_tmp = np.empty(widest, dtype=np.float64)
+    alpha_tmp = np.empty(widest, dtype=np.float64)
     for k in range(n_readings):
-        width = max(width, offsets[k + 1] - offsets[k])
-    order = np.empty(width, dtype=np.int64)
-    spare = np.empty(width, dtype=np.int64)
-    cell_tmp = np.empty(width, dtype=np.int32)
-    r_tmp = np.empty(width, dtype=np.float64)
-    alpha_tmp = np.empty(width, dtype=np.float64)
-    for k in range(n_readings):
-        a, b = offsets[k], offsets[k + 1]
-        _cone_cells(cx[k], cy[k], heading[k], reach[k], cone_deg, nx, ny, cell, r, alpha, a)
-        n = b - a
+        a = offsets[k]
+        need = a + _box_cells(cx[k], cy[k], reach[k], nx, ny)  # at most this reading's whole box
+        if need > cell.size:
+            size = max(need, cell.size + cell.size // 2)
+            cell, r, alpha = _grown(cell, a, size), _grown(r, a, size), _grown(alpha, a, size)
+        n = _cone_cells(cx[k], cy[k], heading[k], reach[k], cone_deg, nx, ny, cell, r, alpha, a)
+        offsets[k + 1] = a + n
         _stable_order(alpha, a, n, order, spare)
         for i in range(n):
             j = a + order[i]
@@ -90,7 +106,25 @@ def build_cone_table(cx, cy, heading, reach, cone_deg, nx, ny):
             cell[a + i] = cell_tmp[i]
             r[a + i] = r_tmp[i]
             alpha[a + i] = alpha_tmp[i]
-    return offsets, cell, r, alpha
+    total = offsets[n_readings]
+    return offsets, cell[:total].copy(), r[:total].copy(), alpha[:total].copy()
+
+
+@njit(cache=True, nogil=True)
+def _box_cells(c_x, c_y, reach, nx, ny):
+    """Cells of the grid in the bounding box of a reading's reach: a bound on its rows."""
+    x_lo, x_hi = _cell_window(c_x, reach, nx)
+    y_lo, y_hi = _cell_window(c_y, reach, ny)
+    return max(x_hi - x_lo, 0) * max(y_hi - y_lo, 0)
+
+
+@njit(cache=True, nogil=True)
+def _grown(values, used, size):
+    """A copy of ``values[:used]`` in a buffer of ``size``."""
+    out = np.empty(size, dtype=values.dtype)
+    for i in range(used):
+        out[i] = values[i]
+    return out
 
 
 @njit(cache=True, nogil=True)

@@ -104,7 +104,7 @@ def accumulate_maps(code, params, cone_deg, region1_halfwidth, offsets, cell, r,
     odds = np.ones(parts * n_cells * n_sets)
     folded = np.zeros(parts * n_cells * n_sets)  # the log-odds folded out of the odds so far
     size = n_cells * n_sets if moments else 0
-    seen, sums, sums_sq = np.zeros(size), np.zeros(size), np.zeros(size)
+    seen, sums, sums_sq = np.zeros(size, dtype=np.int32), np.zeros(size), np.zeros(size)
     column = np.empty(N_COEFFICIENTS)
     coefficients = np.empty((N_COEFFICIENTS, n_sets))
     p = np.empty(n_sets)

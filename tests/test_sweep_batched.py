@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 import pandas as pd
 import pytest
@@ -77,6 +78,7 @@ def test_batch_size_bounds_the_state_by_cells():
         assert k == 1 or k * n <= BATCH_CELLS < (k + 1) * n
 
 
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="uncompiled: there are no compiled signatures to count")
 def test_warm_up_compiles_the_batched_kernel_for_the_workers_memory_mapped_tables(tmp_path):
     from sonargrid_cli.geometry import GeometryTable
     from sonargrid_cli.kernels import accumulate_maps

@@ -125,13 +125,11 @@ def sigma_from_moments(count, total, total_sq, shift: float = UNKNOWN_VALUE) -> 
     """
     n, s, s2 = _check_moments(count, total, total_sq)
     _check_shift(shift)
-    sigma = np.zeros(n.shape, dtype=np.float64)
     many = n >= 2
     if not many.any():
-        return sigma
+        return np.zeros(n.shape, dtype=np.float64)
     m2 = _seen_m2(n, s, s2, _moment_eps(total, total_sq))
-    sigma[many] = np.sqrt(m2[many] / (n[many] - 1.0))
-    return sigma
+    return np.where(many, np.sqrt(m2 / np.maximum(n - 1.0, 1.0)), 0.0)
 
 
 def _seen_m2(n, s, s2, eps) -> np.ndarray:
@@ -140,19 +138,18 @@ def _seen_m2(n, s, s2, eps) -> np.ndarray:
     Cells with fewer than two values get 0. Raises when ``total ** 2 / count``
     exceeds ``total_sq`` by more than rounding can explain (see :data:`MOMENT_RTOL`).
     """
-    m2 = np.zeros(n.shape, dtype=np.float64)
     many = n >= 2
-    nm, sm, s2m = n[many], s[many], s2[many]
-    d = s2m - sm * sm / nm
-    tol = MOMENT_RTOL * eps * nm * s2m
-    if (d < -tol).any():
-        i = np.flatnonzero(many)[np.argmax(d < -tol)]
+    with np.errstate(divide="ignore", invalid="ignore"):  # cells with 0 or 1 values: not used
+        d = s2 - s * s / n
+    tol = MOMENT_RTOL * eps * n * s2
+    bad = many & (d < -tol)
+    if bad.any():
+        i = int(np.argmax(bad.ravel()))
         raise MetricInputError(
             "inconsistent moments: total**2 / count exceeds total_sq beyond rounding "
-            f"in cell {int(i)} (count={n.flat[i]!r}, total={s.flat[i]!r}, total_sq={s2.flat[i]!r})"
+            f"in cell {i} (count={n.flat[i]!r}, total={s.flat[i]!r}, total_sq={s2.flat[i]!r})"
         )
-    m2[many] = np.where(d <= tol, 0.0, d)
-    return m2
+    return np.where(many & (d > tol), d, 0.0)  # whole arrays, no gathers: each cell as alone
 
 
 def vsdns_from_moments(count, total, total_sq, shift: float = UNKNOWN_VALUE) -> float:
@@ -257,11 +254,9 @@ def literal_sigma_from_moments(count, total, total_sq, n_readings, shift: float 
         return sigma
     m2 = _seen_m2(n, s, s2, _moment_eps(total, total_sq))
     seen = n > 0
-    mean_seen = np.zeros(n.shape, dtype=np.float64)
-    mean_seen[seen] = h + s[seen] / n[seen]
+    mean_seen = np.where(seen, h + s / np.maximum(n, 1.0), 0.0)
     m2 = m2 + mean_seen * mean_seen * n * (big_n - n) / big_n
-    sigma[seen] = np.sqrt(m2[seen] / (big_n - 1.0))
-    return sigma
+    return np.where(seen, np.sqrt(m2 / (big_n - 1.0)), 0.0)
 
 
 def literal_vsdns_from_moments(count, total, total_sq, n_readings, shift: float = UNKNOWN_VALUE) -> float:

@@ -16,7 +16,7 @@ import numpy as np
 from .fusion import posterior
 from .geometry import GeometryTable, Grid
 from .kernels import accumulate_map, accumulate_maps
-from .models.evaluate import specialise
+from .models.evaluate import extent_passes, specialise
 
 
 @dataclass(frozen=True)
@@ -133,28 +133,11 @@ def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = Tru
     pass over the table; the maps come back in the order of ``models``. The caller
     bounds len(models) (:func:`batch_size`): the state is len(models) x cells.
     """
-    if parts < 1:
-        raise ValueError(f"parts must be >= 1 (got {parts})")
-    codes = {m.code for m in models}
-    if len(codes) != 1:
-        raise ValueError(f"build_maps fuses sets of one model (got codes {sorted(codes)})")
-    for m in models:
-        table.check_serves(m.cone_deg, m.region1_halfwidth)
-    code = codes.pop()
-    kernel = specialise(accumulate_maps, code)
+    code, kernel, passes = extent_passes(accumulate_maps, table, models, parts, "build_maps")
     n, k = table.grid.n_cells, len(models)
     out = EvidenceMaps(table.grid, np.empty((k, parts, n)), np.zeros((k, n), dtype=np.int64),
                        np.zeros((k, n)), np.zeros((k, n)))
-    for extent, members in _by_extent(models).items():
-        kernel(code, np.array([models[i].params() for i in members], dtype=np.float64), *extent,
-               table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
-               np.array(members, dtype=np.int64), out.part_logodds, moments, out.count, out.total, out.total_sq)
+    for params, cone, halfwidth, members in passes:
+        kernel(code, params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
+               table.free, table.cycle, members, out.part_logodds, moments, out.count, out.total, out.total_sq)
     return out
-
-
-def _by_extent(models) -> dict[tuple[float, float], list[int]]:
-    """Indices of ``models`` by (cone half-width, Region-1 half-width), in first-seen order."""
-    groups: dict[tuple[float, float], list[int]] = {}
-    for i, m in enumerate(models):
-        groups.setdefault((float(m.cone_deg), float(m.region1_halfwidth)), []).append(i)
-    return groups

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..geometry import GeometryTable, Grid
-from ..models.evaluate import N_COEFFICIENTS, cell_value, reading_coefficients, specialise
+from ..models.evaluate import N_COEFFICIENTS, cell_value, extent_passes, reading_coefficients, specialise
 
 
 @njit(cache=True)
@@ -297,25 +297,13 @@ class DempsterMaps:
 
 def build_ds_maps(table: GeometryTable, models, parts: int = 1) -> DempsterMaps:
     """:func:`build_ds_map` of each of ``models`` (one model class), a pass per extent."""
-    if parts < 1:
-        raise ValueError(f"parts must be >= 1 (got {parts})")
-    codes = {m.code for m in models}
-    if len(codes) != 1:
-        raise ValueError(f"build_ds_maps fuses sets of one model (got codes {sorted(codes)})")
-    for m in models:
-        table.check_serves(m.cone_deg, m.region1_halfwidth)
-    code = codes.pop()
-    kernel = specialise(accumulate_ds_many, code)
+    code, kernel, passes = extent_passes(accumulate_ds_many, table, models, parts, "build_ds_maps")
     rows = 1 if parts == 1 else parts + 1
     n, k = table.grid.n_cells, len(models)
     out = DempsterMaps(table.grid, parts, np.empty((k, rows, n, 3)), np.empty((k, rows, n)),
                        np.empty((k, rows, n), dtype=np.int64), np.empty((k, rows), dtype=np.int64))
-    groups: dict[tuple[float, float], list[int]] = {}
-    for i, m in enumerate(models):
-        groups.setdefault((float(m.cone_deg), float(m.region1_halfwidth)), []).append(i)
-    for extent, members in groups.items():
-        kernel(code, np.array([models[i].params() for i in members], dtype=np.float64), *extent,
-               table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
-               parts, np.array(members, dtype=np.int64), out.masses, out.conflict, out.updates,
+    for params, cone, halfwidth, members in passes:
+        kernel(code, params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
+               table.free, table.cycle, parts, members, out.masses, out.conflict, out.updates,
                out.total_conflict_events)
     return out

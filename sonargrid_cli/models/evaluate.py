@@ -93,6 +93,29 @@ def specialise(kernel, code: int):
     return _SPECIALISED[key]
 
 
+def extent_passes(kernel, table, models, parts: int, caller: str):
+    """What a batched build runs: ``(code, kernel for the model, passes)``, one pass per extent.
+
+    ``models`` are K parameter sets of one model; each pass is ``(params (k, n_params), cone,
+    region1_halfwidth, members)`` for the sets sharing that cone and Region-1 half-width
+    (they skip the same rows), ``members`` their indices in ``models``. Refuses parts < 1,
+    mixed models and a set the table cannot serve, naming ``caller``.
+    """
+    if parts < 1:
+        raise ValueError(f"parts must be >= 1 (got {parts})")
+    codes = {m.code for m in models}
+    if len(codes) != 1:
+        raise ValueError(f"{caller} fuses sets of one model (got codes {sorted(codes)})")
+    groups: dict[tuple[float, float], list[int]] = {}
+    for i, m in enumerate(models):
+        table.check_serves(m.cone_deg, m.region1_halfwidth)
+        groups.setdefault((float(m.cone_deg), float(m.region1_halfwidth)), []).append(i)
+    code = codes.pop()
+    passes = [(np.array([models[i].params() for i in members], dtype=np.float64), cone, halfwidth,
+               np.array(members, dtype=np.int64)) for (cone, halfwidth), members in groups.items()]
+    return code, specialise(kernel, code), passes
+
+
 @njit(cache=True)
 def _evaluate_flat(code, params, r, alpha, s, free, out):
     column = np.empty(N_COEFFICIENTS)

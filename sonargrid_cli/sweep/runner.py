@@ -273,10 +273,11 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
     table_dirs = task_table_dirs(run_dir, table_keys)
     truth_path = str(store.truth_path) if store.truth_path.exists() and config.truth is not None else None
     fusions = tuple(dict.fromkeys(labels["fusion"]))
-    tasks = [Task(table_dirs, truth_path, config.model, names, tuple(batch),
-                  tuple(tuple(float(v) for v in points.loc[i]) for i in batch),
+    values = dict(zip(points.index, map(tuple, points.to_numpy(float).tolist())))  # one conversion, not a .loc per point
+    point_labels = dict(zip(labels.index, zip(labels["model"], labels["fusion"])))
+    tasks = [Task(table_dirs, truth_path, config.model, names, tuple(batch), tuple(values[i] for i in batch),
                   config.metrics.threshold, tuple(config.metrics.window), save_maps, build,
-                  tuple((labels.at[i, "model"], labels.at[i, "fusion"]) for i in batch), fusions)
+                  tuple(point_labels[i] for i in batch), fusions)
              for batch in plan_tasks(batch_order(pending, points, labels), jobs, task_size)]
 
     computed = 0
@@ -295,8 +296,9 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
                     if maps is not None:
                         maps[[r["point"] for r in rows]] = stack
                         maps.flush()
-                    measures = _record_measures(store, manifest, rows, names, measures)
-                    store.write_chunk(rows)
+                    frame = chunks.to_frame(rows)
+                    measures = _record_measures(store, manifest, frame, names, measures)
+                    store.write_chunk(frame)
                     computed += len(rows)
                     bar.update(len(rows))
             finally:  # stopped early (an error, Ctrl-C): cancel the rest now, quietly
@@ -340,20 +342,20 @@ def _close_quietly(results) -> None:
         results.close()
 
 
-def _record_measures(store: RunStore, manifest: dict, rows: list[dict], names: tuple[str, ...],
+def _record_measures(store: RunStore, manifest: dict, frame: pd.DataFrame, names: tuple[str, ...],
                      measures: dict | None) -> dict | None:
     """The evaluator's measure columns and kinds, from the first chunk whose points all succeeded.
 
     Saved in the manifest before that chunk is written, so every later check of this run's
     chunks (this resume or the next) knows the full schema the evaluator writes.
     """
-    if any(r.get("error") is not None for r in rows):
+    if frame["error"].notna().any():
         return measures
-    kinds = chunks.column_kinds(chunks.to_frame(rows))
-    found = {k: v for k, v in kinds.items() if k not in chunks.BASE and k not in names
-             and k not in ("model", "fusion")}
-    if measures is not None and set(found) <= set(measures):
-        return measures
+    others = {str(c) for c in frame.columns} - set(chunks.BASE) - set(names) - {"model", "fusion"}
+    if measures is not None and others <= set(measures):
+        return measures  # nothing new: no need to look at the kinds
+    kinds = chunks.column_kinds(frame)
+    found = {k: v for k, v in kinds.items() if k in others}
     manifest["columns"] = {**(measures or {}), **found}  # a new measure: later resumes check for it
     store.write_manifest(manifest)
     return manifest["columns"]

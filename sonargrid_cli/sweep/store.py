@@ -309,7 +309,7 @@ class RunStore:
         frames = []
         for path in self._chunk_paths():
             try:
-                frame = chunks.read(path)
+                frame = chunks.read(path)  # what is on disk, even for this run's chunks: that is what counts
                 chunks.check(frame, points, measures)
             except chunks.BadChunk as exc:
                 self._set_aside(path, str(exc))
@@ -335,8 +335,8 @@ class RunStore:
         """The points of the valid chunks (see :mod:`.chunks`): these are not computed again."""
         return {int(p) for frame in self._valid_chunks(points, measures) for p in frame["point"]}
 
-    def write_chunk(self, rows: list[dict]) -> Path:
-        frame = chunks.to_frame(rows)
+    def write_chunk(self, frame: pd.DataFrame) -> Path:
+        """Write one chunk (``chunks.to_frame`` of a task's rows) atomically."""
         path = self.chunks / f"chunk-{int(frame['point'].min()):07d}-{uuid.uuid4().hex[:8]}.parquet"
         _atomic_write(path, lambda p: chunks.write(p, frame))
         return path

@@ -25,7 +25,7 @@ from ._validate import MetricInputError, as_float_array, as_truth, check_int, ch
 from .noise import _check_window
 from .truth import MAP_SCORE_CLIP
 from .vsdns import UNKNOWN_VALUE as UNKNOWN
-from .vsdns import literal_sigma_from_moments, sigma_from_moments
+from .vsdns import literal_sigma_from_moments, nonzero_mean, sigma_from_moments
 
 __all__ = [
     "BLOCK_CELLS",
@@ -311,6 +311,5 @@ def literal_vsdns_many(count, total, total_sq, n_readings) -> np.ndarray:
 
 
 def _nonzero_means(sigma: np.ndarray) -> np.ndarray:
-    """Per row, the mean of the values above 0 (NaN for a row without any)."""
-    rows = sigma.reshape(sigma.shape[0], -1)
-    return np.array([row[row > 0.0].mean() if (row > 0.0).any() else np.nan for row in rows], dtype=np.float64)
+    """``vsdns.nonzero_mean`` of each map's sigmas."""
+    return np.array([nonzero_mean(row) for row in sigma.reshape(sigma.shape[0], -1)], dtype=np.float64)

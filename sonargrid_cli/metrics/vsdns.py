@@ -152,6 +152,13 @@ def _seen_m2(n, s, s2, eps) -> np.ndarray:
     return np.where(many & (d > tol), d, 0.0)  # whole arrays, no gathers: each cell as alone
 
 
+def nonzero_mean(sigma) -> float:
+    """The mean of the sigmas above 0: a VSDNS. NaN when there are none (an empty map has no
+    VSDNS; 0.0 would rank it as the best map)."""
+    nonzero = np.asarray(sigma)[np.asarray(sigma) > 0.0]
+    return float(nonzero.mean()) if nonzero.size else float("nan")
+
+
 def vsdns_from_moments(count, total, total_sq, shift: float = UNKNOWN_VALUE) -> float:
     """VSDNS over the values that reached each cell (results column ``vsdns_seen``).
 
@@ -174,11 +181,7 @@ def vsdns_from_moments(count, total, total_sq, shift: float = UNKNOWN_VALUE) -> 
     cancellation rule of :data:`MOMENT_RTOL`, so cells whose samples are all equal
     never count, however they were summed.
     """
-    sigma = sigma_from_moments(count, total, total_sq, shift)
-    nonzero = sigma[sigma > 0.0]
-    if nonzero.size == 0:
-        return float("nan")
-    return float(nonzero.mean())
+    return nonzero_mean(sigma_from_moments(count, total, total_sq, shift))
 
 
 def vsdns(values, cells) -> float:
@@ -278,11 +281,7 @@ def literal_vsdns_from_moments(count, total, total_sq, n_readings, shift: float 
         Mean of the non-zero sigmas of :func:`literal_sigma_from_moments`; NaN
         when there are none. Lower is better according to the paper.
     """
-    sigma = literal_sigma_from_moments(count, total, total_sq, n_readings, shift)
-    nonzero = sigma[sigma > 0.0]
-    if nonzero.size == 0:
-        return float("nan")
-    return float(nonzero.mean())
+    return nonzero_mean(literal_sigma_from_moments(count, total, total_sq, n_readings, shift))
 
 
 def literal_vsdns(values, cells, n_readings) -> float:

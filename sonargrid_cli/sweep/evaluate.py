@@ -19,6 +19,7 @@ import numpy as np
 
 from ..geometry import GeometryTable, Grid
 from ..fusion import rules
+from ..fusion.dempster import build_ds_maps
 from ..maps import batch_size, build_maps
 from ..metrics import batched
 from ..metrics import (
@@ -198,22 +199,20 @@ def _evaluate_one(tables, model, params, truth, threshold, window, fusion):
         return {"error": f"{type(exc).__name__}: {exc}"}, None
 
 
-def _batched_builders() -> dict:
-    """The rules whose maps are built K sets at a time: rule name -> ``builder(table, models, parts, moments)``."""
-    from ..fusion.dempster import build_ds_maps
-
-    return {rules.BAYES.name: lambda table, models, parts, moments: build_maps(table, models, parts, moments),
-            rules.DEMPSTER_SHAFER.name: lambda table, models, parts, moments: build_ds_maps(table, models, parts)}
+#: The rules whose maps are built K sets at a time: rule name -> ``builder(table, models, parts, moments)``.
+BATCHED_BUILDERS = {
+    rules.BAYES.name: build_maps,
+    rules.DEMPSTER_SHAFER.name: lambda table, models, parts, moments: build_ds_maps(table, models, parts),
+}
 
 
 def _batches(items, n_cells: int):
     """The points of ``items`` under a batched rule whose model accepts them, as batches of one
     rule, one model and one cone (rows beyond a batch's widest cone are skipped), at most
     ``maps.batch_size`` each: ``(fusion, [(point, model), ...])``."""
-    batched_rules = _batched_builders()
     groups: dict[tuple, list] = {}
     for point, params, model_name, fusion in items:
-        if fusion not in batched_rules:
+        if fusion not in BATCHED_BUILDERS:
             continue
         try:
             model = make_model(model_name, **_own(params))
@@ -248,7 +247,7 @@ def _evaluate_batch(tables, fusion, group, truth, threshold, window) -> dict[int
 
 def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[dict, np.ndarray]:
     """Every measure column of K maps of one rule, name -> (int or float, (K,) values), and map a's stack."""
-    build = _batched_builders()[fusion]
+    build = BATCHED_BUILDERS[fusion]
     table = tables["a"]
     evidence = build(table, models, 2, True)
     post_a = evidence.posteriors()

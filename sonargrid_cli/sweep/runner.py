@@ -259,10 +259,8 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
         pending = [int(i) for i in points.index if int(i) not in done]
         maps = store.maps(len(points), grid.shape) if save_maps else None
     except KeyboardInterrupt:
-        workers.close()
         return _interrupted_in_preparation(store, manifest, config, started)
     except Exception as exc:  # e.g. a malformed log: say so in the manifest; the run stays resumable
-        workers.close()
         manifest.update(status="failed", error=f"{type(exc).__name__}: {exc}", ended=now())
         store.write_manifest(manifest)
         raise

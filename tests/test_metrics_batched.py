@@ -19,6 +19,7 @@ from sonargrid_cli.metrics import (
     occupied_f1,
 )
 from sonargrid_cli.metrics import batched
+from sonargrid_cli.metrics.vsdns import cell_moments, literal_vsdns_from_moments, vsdns_from_moments
 from sonargrid_cli.metrics.batched import (
     baron_correlation_many,
     derivative_noise_many,
@@ -186,3 +187,59 @@ def test_paper_sized_maps_equal_per_map():
                 maps)
     assert_each(occupied_f1_many(maps, truth, 0.5, 1, observable),
                 lambda m: occupied_f1(m, truth, 0.5, 1, observable=observable), maps)
+
+
+def random_moments(seed: int, k: int, n_cells: int, n_readings: int):
+    """(K, cells) accumulators from real samples (``vsdns.cell_moments``), with cells that got
+    nothing, cells whose samples are all equal (sigma 0 by the cancellation rule) and maps
+    that got nothing at all."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for _ in range(k):
+        n_samples = int(rng.integers(0, n_readings * n_cells // 2 + 1)) if rng.random() > 0.15 else 0
+        cells = rng.integers(0, n_cells, n_samples)
+        values = rng.choice([rng.random(n_samples), np.full(n_samples, 0.9), np.round(rng.random(n_samples), 1)])
+        values[values == 0.5] = 0.55
+        rows.append(cell_moments(values, cells, n_cells=n_cells))
+    return tuple(np.stack([r[i] for r in rows]) for i in range(3))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31), st.integers(1, 6), st.integers(1, 40))
+def test_vsdns_pair_equals_the_per_map_functions(seed, k, n_cells):
+    n_readings = 4
+    count, total, total_sq = random_moments(seed, k, n_cells, n_readings)
+    n_readings = max(n_readings, int(count.max()))  # a reading gives a cell at most one value
+    literal, seen = batched.vsdns_pair_many(count, total, total_sq, n_readings)
+    moments = list(zip(count, total, total_sq))
+    assert_each(literal, lambda m: literal_vsdns_from_moments(*m, n_readings), moments)
+    assert_each(seen, lambda m: vsdns_from_moments(*m), moments)
+    np.testing.assert_array_equal(batched.vsdns_many(count, total, total_sq), seen)
+    np.testing.assert_array_equal(batched.literal_vsdns_many(count, total, total_sq, n_readings), literal)
+    assert np.isnan(batched.vsdns_pair_many(count, total, total_sq, None)[0]).all()
+
+
+def test_vsdns_pair_hand_values():
+    # Map 0, cell 0: samples 0.9 and 0.7 of 2 readings (sigma 0.1414 both ways); cell 1: 0.2 once
+    # (seen: one sample, no sigma; literal: entries 0.2 and 0, sigma 0.1414). Map 1: nothing.
+    count = np.array([[2, 1], [0, 0]])
+    total = np.array([[0.4 + 0.2, -0.3], [0.0, 0.0]])
+    total_sq = np.array([[0.16 + 0.04, 0.09], [0.0, 0.0]])
+    literal, seen = batched.vsdns_pair_many(count, total, total_sq, 2)
+    np.testing.assert_allclose(seen, [np.sqrt(0.02), np.nan])
+    np.testing.assert_allclose(literal, [np.sqrt(0.02), np.nan])
+
+
+@pytest.mark.parametrize("count, total, total_sq, n_readings, message", [
+    ([[2.0]], [[1.0]], [[0.1]], 2, "inconsistent moments"),  # total**2 / count > total_sq
+    ([[-1.0]], [[0.0]], [[0.0]], 2, "non-negative integers"),
+    ([[1.5]], [[0.1]], [[0.01]], 2, "non-negative integers"),
+    ([[1.0]], [[0.1]], [[-0.01]], 2, "total_sq must be non-negative"),
+    ([[0.0]], [[0.1]], [[0.01]], 2, "count 0"),
+    ([[np.nan]], [[0.1]], [[0.01]], 2, "finite"),
+    ([[3.0]], [[0.3]], [[0.03]], 2, "below the largest count"),
+    ([[1.0, 1.0]], [[0.1]], [[0.01]], 2, "same shape"),
+])
+def test_vsdns_pair_refuses_what_the_per_map_functions_refuse(count, total, total_sq, n_readings, message):
+    with pytest.raises(MetricInputError, match=message):
+        batched.vsdns_pair_many(np.array(count), np.array(total), np.array(total_sq), n_readings)

@@ -97,6 +97,23 @@ def test_warm_up_compiles_the_batched_kernel_for_the_workers_memory_mapped_table
     assert set(kernel.signatures) == before  # nothing compiled anew
 
 
+@pytest.mark.skipif(numba.config.DISABLE_JIT, reason="uncompiled: there are no compiled signatures to count")
+def test_warm_up_compiles_the_measures_passes_for_a_sweeps_batch(tmp_path):
+    from sonargrid_cli.metrics import stack_loops
+    from sonargrid_cli.sweep.evaluate import _batch_measures, warm_up
+
+    config = load_config(make_config(tmp_path, steps=20))
+    inputs = prepare(config, table_dir=tmp_path / "tables")
+    warm_up(())
+    passes = [f for f in vars(stack_loops).values() if isinstance(f, numba.core.registry.CPUDispatcher)]
+    assert len(passes) >= 6
+    before = {f: set(f.signatures) for f in passes}
+    models = [make_model("proposed", p5=10.0), make_model("proposed", p5=10.0, p2=0.1)]
+    columns, _ = _batch_measures(inputs.tables, "bayes", models, inputs.truth, 0.5, (3, 3))
+    assert np.isfinite(columns["vsdns"][1]).all() and np.isfinite(columns["map_score"][1]).all()
+    assert {f: set(f.signatures) for f in passes} == before  # nothing compiled anew
+
+
 def test_build_ds_maps_equals_build_ds_map_per_set(tmp_path):
     from sonargrid_cli.fusion.dempster import build_ds_map, build_ds_maps
 

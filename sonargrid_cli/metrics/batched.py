@@ -1,17 +1,20 @@
-"""The cheap measures of K maps at once: array ops over a (K, ny, nx) block.
+"""The cheap measures of K maps at once, over a (K, ny, nx) block.
 
 Each function equals its per-map namesake (``noise``, ``agreement``, ``entropy``,
-``truth``) map by map, to rounding (the sums may group terms differently), but
-runs as numpy operations over the whole stack: no Python loop per map, so a
-batched kernel's K maps cost a few array passes instead of K calls.
+``truth``, ``vsdns``) map by map, to rounding (the sums may group terms
+differently), with no Python loop per map: the noise, agreement, entropy, map-score
+and VSDNS measures (and the stack's check) are one compiled pass each
+(``stack_loops``), with no temporaries; Baron's correlation and the F1 stay numpy
+array operations over the whole stack.
 
 Memory. The maps themselves are the caller's (K, ny, nx) float64 block, K x cells x
-8 bytes. The temporaries are bounded apart from K: the stack is processed in
-slabs of at most :data:`BLOCK_CELLS` cells (``max(1, BLOCK_CELLS // (ny * nx))``
-maps per slab), each slab needing a few arrays of its own size (about 4 float64
-and 4 bool arrays of the slab in the worst function, :func:`derivative_noise_many`
-and :func:`baron_correlation_many`). With the default 2**21 cells that is about
-90 MiB whatever K is; a 400 x 400 grid gets 13 maps per slab.
+8 bytes. The numpy functions' temporaries are bounded apart from K: the stack is
+processed in slabs of at most :data:`BLOCK_CELLS` cells (``max(1, BLOCK_CELLS //
+(ny * nx))`` maps per slab), each slab needing a few arrays of its own size (about 4
+float64 and 4 bool arrays of the slab in :func:`baron_correlation_many`). With the
+default 2**21 cells that is about 90 MiB whatever K is; a 400 x 400 grid gets 13 maps
+per slab. The compiled passes need no temporaries beyond a C-contiguous copy of an
+input that is not one.
 """
 
 from __future__ import annotations
@@ -19,13 +22,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage, special
+from scipy import ndimage
 
+from . import stack_loops
 from ._validate import MetricInputError, as_float_array, as_truth, check_int, check_same_shape, check_threshold
 from .noise import _check_window
 from .truth import MAP_SCORE_CLIP
+from .vsdns import MOMENT_RTOL, _check_shift, _moment_eps, literal_sigma_from_moments, sigma_from_moments
 from .vsdns import UNKNOWN_VALUE as UNKNOWN
-from .vsdns import literal_sigma_from_moments, nonzero_mean, sigma_from_moments
 
 __all__ = [
     "BLOCK_CELLS",
@@ -41,6 +45,8 @@ __all__ = [
     "baron_correlation_many",
     "vsdns_many",
     "literal_vsdns_many",
+    "vsdns_pair_many",
+    "warm_up",
     "occupied_f1_many",
 ]
 
@@ -50,7 +56,9 @@ BLOCK_CELLS = 2**21
 
 def as_maps(maps, name: str = "maps") -> np.ndarray:
     """A (K, ny, nx) float64 stack of posterior grids, finite, values in [0, 1]."""
-    arr = as_float_array(maps, name, ndim=3)
+    arr = np.ascontiguousarray(as_float_array(maps, name, ndim=3))
+    if not stack_loops.any_outside_unit(arr):
+        return arr
     if not np.isfinite(arr).all():
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise MetricInputError(f"{name} must be finite, got {arr[tuple(bad)]!r} at [k, iy, ix] = "
@@ -111,29 +119,17 @@ def derivative_noise_many(maps, window=(3, 3)) -> NoiseMeasures:
     g = as_maps(maps)
     rows, cols = _check_window(window)
     k, ny, nx = g.shape
-    oy, ox = ny - rows + 1, nx - cols + 1
-    total = np.zeros(k)
-    known = np.zeros(k, dtype=np.int64)
-    hy, hx = rows // 2, cols // 2
-    for part in _slabs(k, ny * nx):
-        block = g[part]
-        known[part] = _count(block != UNKNOWN)
-        if oy > 0 and ox > 0:
-            centre = block[:, hy:hy + oy, hx:hx + ox]
-            s = np.zeros((block.shape[0], oy, ox))
-            step = np.empty_like(s)
-            for dy in range(rows):
-                for dx in range(cols):
-                    if dy == hy and dx == hx:
-                        continue  # |G(x,y) - G(x,y)| = 0
-                    np.subtract(block[:, dy:dy + oy, dx:dx + ox], centre, out=step)
-                    s += np.abs(step, out=step)
-            total[part] = (s / (rows * cols - 1)).reshape(block.shape[0], -1).sum(axis=1)
-    full = max(oy, 0) * max(ox, 0)
+    total, known = stack_loops.noise_sums(g, rows, cols)
+    full = max(ny - rows + 1, 0) * max(nx - cols + 1, 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         mean = total / full if full else np.full(k, np.nan)
         per_known = np.where(known > 0, total / np.maximum(known, 1), np.nan)
     return NoiseMeasures(total=total, mean=mean, known=per_known)
+
+
+def _flat(maps: np.ndarray) -> np.ndarray:
+    """A validated (K, ny, nx) stack as the compiled passes take it: (K, cells), C-contiguous."""
+    return maps.reshape(maps.shape[0], -1)
 
 
 def _count(mask: np.ndarray) -> np.ndarray:
@@ -156,15 +152,7 @@ def map_agreement_many(a, b, threshold: float = 0.5) -> Agreements:
     """Two-run agreement of map ``a[k]`` with ``b[k]`` for every k; see ``agreement.map_agreement``."""
     ga, gb = _pair(a, b)
     t = check_threshold(threshold)
-    counts = np.zeros((4, ga.shape[0]), dtype=np.int64)
-    for part in _slabs(ga.shape[0], ga.shape[1] * ga.shape[2]):
-        pa, pb = ga[part], gb[part]
-        known_a, known_b = pa != UNKNOWN, pb != UNKNOWN
-        both = known_a & known_b
-        same = (pa > t) == (pb > t)
-        counts[:, part] = [_count(both & same), _count(both & ~same),
-                           _count(known_a & ~known_b), _count(known_b & ~known_a)]
-    positive, negative, only_a, only_b = counts
+    positive, negative, only_a, only_b = stack_loops.pair_counts(_flat(ga), _flat(gb), t)[:4]
     n = positive + negative
     with np.errstate(divide="ignore", invalid="ignore"):
         agreement = np.where(n > 0, positive / np.maximum(n, 1), np.nan)
@@ -185,12 +173,7 @@ def occupied_agreement_many(a, b, threshold: float = 0.5) -> OccupiedAgreements:
     ga, gb = _pair(a, b)
     t = check_threshold(threshold)
     cells = ga.shape[1] * ga.shape[2]
-    counts = np.zeros((2, ga.shape[0]), dtype=np.int64)
-    for part in _slabs(ga.shape[0], cells):
-        occ_a = (ga[part] != UNKNOWN) & (ga[part] > t)
-        occ_b = (gb[part] != UNKNOWN) & (gb[part] > t)
-        counts[:, part] = [_count(occ_a & occ_b), _count(occ_a != occ_b)]
-    both, differ = counts
+    both, differ = stack_loops.pair_counts(_flat(ga), _flat(gb), t)[4:]
     agreement_all = (cells - differ) / cells if cells else np.full(ga.shape[0], np.nan)
     return OccupiedAgreements(np.asarray(agreement_all, dtype=np.float64), both, differ)
 
@@ -200,17 +183,8 @@ def mean_entropy_many(maps) -> np.ndarray:
 
     NaN for a map with no known cell.
     """
-    g = as_maps(maps)
-    k = g.shape[0]
-    total = np.zeros(k)
-    known = np.zeros(k, dtype=np.int64)
-    for part in _slabs(k, g.shape[1] * g.shape[2]):
-        p = g[part].reshape(g[part].shape[0], -1)
-        known[part] = _count(p != UNKNOWN)
-        h = special.entr(p)  # -p ln p, 0 at p = 0: in nats, converted below
-        h += special.entr(1.0 - p)
-        h[p == UNKNOWN] = 0.0
-        total[part] = h.sum(axis=1) / np.log(2.0)
+    nats, known = stack_loops.entropy_sums(_flat(as_maps(maps)))
+    total = nats / np.log(2.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(known > 0, total / np.maximum(known, 1), np.nan)
 
@@ -221,13 +195,7 @@ def map_score_many(maps, truth, observable=None) -> np.ndarray:
     ``truth`` and ``observable`` are one (ny, nx) grid each, shared by the K maps.
     """
     g, t, m = _scored(maps, truth, observable)
-    k = g.shape[0]
-    out = np.zeros(k)
-    tm, n_obs = t[m], int(np.count_nonzero(m))
-    for part in _slabs(k, max(n_obs, 1)):
-        x = np.clip(g[part][:, m], MAP_SCORE_CLIP, 1.0 - MAP_SCORE_CLIP)
-        out[part] = (1.0 + np.log2(np.where(tm, x, 1.0 - x))).sum(axis=1)
-    return out
+    return stack_loops.map_score_sums(_flat(g), t.reshape(-1), m.reshape(-1), MAP_SCORE_CLIP)
 
 
 def baron_correlation_many(maps, truth, observable=None) -> np.ndarray:
@@ -297,19 +265,45 @@ def _dilate(masks: np.ndarray, k: int) -> np.ndarray:
 
 
 def vsdns_many(count, total, total_sq) -> np.ndarray:
-    """``vsdns.vsdns_from_moments`` of each row of (K, cells) accumulators (column ``vsdns_seen``).
-
-    The sigmas of the whole stack come from one call; each map's mean of its non-zero
-    sigmas is taken as the per-map function takes it, so the values are equal.
-    """
-    return _nonzero_means(sigma_from_moments(count, total, total_sq))
+    """``vsdns.vsdns_from_moments`` of each row of (K, cells) accumulators (column ``vsdns_seen``)."""
+    return vsdns_pair_many(count, total, total_sq, None)[1]
 
 
 def literal_vsdns_many(count, total, total_sq, n_readings) -> np.ndarray:
     """``vsdns.literal_vsdns_from_moments`` of each row of (K, cells) accumulators (column ``vsdns``)."""
-    return _nonzero_means(literal_sigma_from_moments(count, total, total_sq, n_readings))
+    return vsdns_pair_many(count, total, total_sq, n_readings)[0]
 
 
-def _nonzero_means(sigma: np.ndarray) -> np.ndarray:
-    """``vsdns.nonzero_mean`` of each map's sigmas."""
-    return np.array([nonzero_mean(row) for row in sigma.reshape(sigma.shape[0], -1)], dtype=np.float64)
+def vsdns_pair_many(count, total, total_sq, n_readings, shift: float = UNKNOWN) -> tuple[np.ndarray, np.ndarray]:
+    """The literal VSDNS over ``n_readings`` layers (all NaN for None) and the seen one of each
+    row of (K, cells) accumulators, from one pass: ``(literal, seen)``, each (K,).
+
+    The inputs are checked as ``vsdns``' functions check them; an input they refuse is
+    refused here with their message (the numpy function is run for it).
+    """
+    n, s, s2 = (np.ascontiguousarray(as_float_array(a, name, ndim=2))
+                for a, name in ((count, "count"), (total, "total"), (total_sq, "total_sq")))
+    h = _check_shift(shift)
+    literal = n_readings is not None
+    big_n = check_int(n_readings, "n_readings", 0) if literal else 0
+    if not (n.shape == s.shape == s2.shape) or stack_loops.moments_fault(n, s, s2):
+        sigma_from_moments(count, total, total_sq)  # raises, saying what is wrong
+    if literal and n.size and n.max() > big_n:
+        literal_sigma_from_moments(count, total, total_sq, big_n)  # raises: N below the largest count
+    values, bad = stack_loops.vsdns_pair(n, s, s2, big_n, h, MOMENT_RTOL * _moment_eps(total, total_sq))
+    if bad >= 0:
+        sigma_from_moments(count, total, total_sq)  # raises, naming the cell
+    return values[0], values[1]
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the compiled passes for the argument types a
+    sweep gives them, so a worker does it before its first batch, not during it."""
+    maps = np.full((1, 3, 3), 0.5)
+    truth = np.zeros((3, 3), dtype=bool)
+    derivative_noise_many(maps)
+    map_agreement_many(maps, maps)
+    occupied_agreement_many(maps, maps)
+    mean_entropy_many(maps)
+    map_score_many(maps, truth, ~truth)
+    vsdns_pair_many(np.zeros((1, 9), dtype=np.int64), np.zeros((1, 9)), np.zeros((1, 9)), 1)

@@ -120,10 +120,12 @@ def warm_up(models: tuple[str, ...] = ()) -> int:
     """The task each worker gets while the sweep builds its tables: by running it, the worker
     has imported this module (numba, pandas, the package), and compiled, or loaded from
     numba's cache, the batched Bayes kernel of each of ``models`` for the types of the
-    memory-mapped tables, so the compiling runs in the workers, beside the parent's.
+    memory-mapped tables, and the measures' compiled passes, so the compiling runs in the
+    workers, beside the parent's.
     """
     for name in models:
         compile_batched_kernel(name)
+    batched.warm_up()
     return os.getpid()
 
 
@@ -256,9 +258,10 @@ def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[d
     noise = batched.derivative_noise_many(post_a, window)
     halves = batched.map_agreement_many(evidence.part_posteriors(0), evidence.part_posteriors(1), threshold)
     moments = evidence.moments
+    literal, seen = ([np.nan] * k,) * 2 if moments is None else batched.vsdns_pair_many(*moments, n_readings)
     columns = {
-        "vsdns": (float, [np.nan] * k if moments is None else batched.literal_vsdns_many(*moments, n_readings)),
-        "vsdns_seen": (float, [np.nan] * k if moments is None else batched.vsdns_many(*moments)),
+        "vsdns": (float, literal),
+        "vsdns_seen": (float, seen),
         "noise_total": (float, noise.total),
         "noise_mean": (float, noise.mean),
         "noise_known": (float, noise.known),

@@ -6,6 +6,8 @@ directory on every compiled source makes any edit or upgrade recompile. The comp
 sources are found by scanning the package for modules that import numba, so a new
 model or fusion rule is covered without being listed here. A user's own
 ``NUMBA_CACHE_DIR`` is respected; an uncompiled run (``NUMBA_DISABLE_JIT=1``) leaves it alone.
+
+It also lets LLVM use 512-bit vectors on a CPU with AVX-512 (:func:`vector_features`).
 """
 
 from __future__ import annotations
@@ -44,16 +46,40 @@ def cache_dir() -> Path:
     return base / "sonargrid" / f"numba-{sources_digest()}"
 
 
+def vector_features(host_features: str) -> str | None:
+    """The CPU features to compile for, given the host's (``+avx2,-avx512f,...``): the host's
+    with LLVM's preference for 256-bit vectors lifted where the CPU has AVX-512 (None: the
+    host's as they are).
+
+    LLVM tunes recent Intel CPUs to prefer 256-bit vectors, so numba's loops use half
+    the AVX-512 registers' width. The batched map kernel evaluates its K = 16 sets per
+    row as two 512-bit vectors instead of four 256-bit ones: about 10% faster
+    (``benchmarks/bench_sweep.py``); the same IEEE operations per lane, so the same maps.
+    """
+    features = host_features.split(",")
+    if "+avx512f" not in features:
+        return None
+    return ",".join([f for f in features if f.lstrip("+-") != "prefer-256-bit"] + ["-prefer-256-bit"])
+
+
 def configure() -> None:
-    """Point numba's cache at :func:`cache_dir` unless the user chose a directory.
+    """Point numba's cache at :func:`cache_dir` unless the user chose a directory, and compile
+    for the host's full vector width (:func:`vector_features`) unless the user chose the CPU.
 
     With ``NUMBA_DISABLE_JIT=1`` nothing is compiled, so no directory is made.
     """
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
     import numba
 
     if numba.config.DISABLE_JIT:
+        return
+    if not (os.environ.get("NUMBA_CPU_NAME") or os.environ.get("NUMBA_CPU_FEATURES")):
+        from numba.core.codegen import get_host_cpu_features
+
+        features = vector_features(get_host_cpu_features())
+        if features is not None:
+            numba.config.CPU_FEATURES = features
+            os.environ["NUMBA_CPU_FEATURES"] = features  # worker processes inherit it
+    if os.environ.get("NUMBA_CACHE_DIR"):
         return
     directory = cache_dir()
     try:

@@ -62,3 +62,21 @@ def test_an_uncompiled_run_makes_no_cache_directory(tmp_path, monkeypatch):
     compiled_cache.configure()
     assert numba.config.CACHE_DIR == ""
     assert not (tmp_path / "cache").exists()
+
+
+def test_vector_features_lift_the_256_bit_preference_only_where_there_is_avx512():
+    assert compiled_cache.vector_features("+sse2,+avx2,-avx512f,+fma") is None
+    lifted = compiled_cache.vector_features("+sse2,+avx2,+avx512f,+prefer-256-bit,+fma")
+    assert lifted.split(",") == ["+sse2", "+avx2", "+avx512f", "+fma", "-prefer-256-bit"]
+    assert compiled_cache.vector_features(lifted) == lifted  # idempotent: a worker re-reading it
+
+
+def test_a_users_cpu_choice_is_left_alone(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CPU_FEATURES": "+sse2", "NUMBA_CACHE_DIR": str(tmp_path)}
+    shown = subprocess.run([sys.executable, "-c", "import os, sonargrid_cli; print(os.environ['NUMBA_CPU_FEATURES'])"],
+                           env=env, capture_output=True, text=True, check=True).stdout.strip()
+    assert shown == "+sse2"

@@ -207,3 +207,17 @@ def test_observable_scores_equal_the_scores_of_the_observable_cells(seed):
 def test_observable_of_another_shape_is_refused():
     with pytest.raises(ValueError, match="observable"):
         map_score(np.full((2, 2), 0.5), np.zeros((2, 2)), np.ones((3, 2)))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**31), st.integers(0, 3), st.integers(1, 4), st.integers(1, 9), st.integers(1, 9))
+def test_dilate_equals_scipys_maximum_filter(seed, k, n_maps, ny, nx):
+    from scipy import ndimage
+
+    from sonargrid_cli.metrics.truth import dilate
+
+    masks = np.random.default_rng(seed).random((n_maps, ny, nx)) < 0.15
+    expected = ndimage.maximum_filter(masks.astype(np.uint8), size=(1, 2 * k + 1, 2 * k + 1),
+                                      mode="constant", cval=0) > 0
+    np.testing.assert_array_equal(dilate(masks, k), expected)
+    np.testing.assert_array_equal(dilate(masks[0], k), expected[0])

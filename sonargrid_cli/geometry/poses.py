@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..logs import SonarLog
+if TYPE_CHECKING:  # annotations only: geometry's users (sweep workers) need not import the log reader (pandas)
+    from ..logs import SonarLog
 
 
 @dataclass(frozen=True)

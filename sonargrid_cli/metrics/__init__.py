@@ -18,23 +18,17 @@ unknown. The exact definitions are in ``shared/spec/metrics.md``:
 Array problems raise :class:`MetricInputError`, bad options
 :class:`~sonargrid_cli.errors.ParameterError`; both are ``ValueError`` and
 ``SonargridError``.
+
+The ``selection`` names (pandas) are imported on first use: a sweep's workers score maps
+and never rank them, so they start without pandas.
 """
+
+import importlib
 
 from ._validate import MetricInputError
 from .agreement import Agreement, OccupiedAgreement, binary_agreement, map_agreement, occupied_agreement
 from .entropy import cell_entropy, mean_entropy
 from .noise import derivative_cells, derivative_noise, derivative_noise_known
-from .selection import (
-    DEFAULT_BINS,
-    HistogramChoice,
-    Regret,
-    histogram_choice,
-    lexicographic_choice,
-    mean_choice,
-    minimum_choice,
-    regret,
-    spearman,
-)
 from .truth import (
     FREE,
     MAP_SCORE_CLIP,
@@ -102,3 +96,12 @@ __all__ = [
     "vsdns",
     "vsdns_from_moments",
 ]
+
+_SELECTION = ("DEFAULT_BINS", "HistogramChoice", "Regret", "histogram_choice", "lexicographic_choice",
+              "mean_choice", "minimum_choice", "regret", "spearman")
+
+
+def __getattr__(name: str):
+    if name in _SELECTION:
+        return getattr(importlib.import_module(".selection", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

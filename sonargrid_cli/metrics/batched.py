@@ -22,12 +22,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from . import stack_loops
 from ._validate import MetricInputError, as_float_array, as_truth, check_int, check_same_shape, check_threshold
 from .noise import _check_window
-from .truth import MAP_SCORE_CLIP
+from .truth import MAP_SCORE_CLIP, dilate
 from .vsdns import MOMENT_RTOL, _check_shift, _moment_eps, literal_sigma_from_moments, sigma_from_moments
 from .vsdns import UNKNOWN_VALUE as UNKNOWN
 
@@ -236,12 +235,12 @@ def occupied_f1_many(maps, truth, threshold: float = 0.5, tolerance: int = 1, ob
     tol = check_int(tolerance, "tolerance", 0)
     k = g.shape[0]
     f1 = np.full(k, np.nan)
-    near_true = _dilate(t[np.newaxis], tol)[0]
+    near_true = dilate(t, tol)
     t_obs = t & m
     n_true = int(np.count_nonzero(t_obs))
     for part in _slabs(k, g.shape[1] * g.shape[2]):
         pred = g[part] > thr
-        near_pred = _dilate(pred, tol)
+        near_pred = dilate(pred, tol)
         pred &= m
         n_pred = _count(pred)
         hit_pred = _count(pred & near_true)
@@ -254,14 +253,6 @@ def occupied_f1_many(maps, truth, threshold: float = 0.5, tolerance: int = 1, ob
         one_empty = (n_pred == 0) != (n_true == 0)
         f1[part] = np.where(one_empty, 0.0, np.where((n_pred == 0) & (n_true == 0), np.nan, scored))
     return f1
-
-
-def _dilate(masks: np.ndarray, k: int) -> np.ndarray:
-    """Each (ny, nx) mask of a (K, ny, nx) stack dilated by a (2k + 1)-square, zero outside."""
-    if k == 0 or masks.size == 0:
-        return masks.copy()
-    size = (1, 2 * k + 1, 2 * k + 1)
-    return ndimage.maximum_filter(masks.astype(np.uint8), size=size, mode="constant", cval=0) > 0
 
 
 def vsdns_many(count, total, total_sq) -> np.ndarray:

@@ -135,7 +135,9 @@ def moments_fault(count, total, total_sq):
     c, s, s2 = count.reshape(-1), total.reshape(-1), total_sq.reshape(-1)
     faults = np.zeros(5, dtype=np.bool_)
     for i in range(c.size):
-        faults[1] |= not (math.isfinite(c[i]) and math.isfinite(s[i]) and math.isfinite(s2[i]))
+        if not (math.isfinite(c[i]) and math.isfinite(s[i]) and math.isfinite(s2[i])):
+            faults[1] = True
+            continue
         faults[2] |= c[i] < 0 or c[i] != math.floor(c[i])
         faults[3] |= s2[i] < 0
         faults[4] |= c[i] == 0 and (s[i] != 0 or s2[i] != 0)

@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from ._validate import MetricInputError, as_grid, as_truth, check_int, check_same_shape, check_threshold
 
@@ -204,8 +203,8 @@ def occupied_scores(p, truth, threshold: float = 0.5, tolerance: int = 1, observ
     k = check_int(tolerance, "tolerance", 0)
     m = _mask(observable, g.shape)
     pred = g > thr
-    near_true = _dilate(t, k)
-    near_pred = _dilate(pred, k)
+    near_true = dilate(t, k)
+    near_pred = dilate(pred, k)
     pred, t = pred & m, t & m
     n_pred = int(np.count_nonzero(pred))
     n_true = int(np.count_nonzero(t))
@@ -235,8 +234,19 @@ def occupied_f1(p, truth, threshold: float = 0.5, tolerance: int = 1, observable
     return occupied_scores(p, truth, threshold, tolerance, observable).f1
 
 
-def _dilate(mask: np.ndarray, k: int) -> np.ndarray:
-    if k == 0 or mask.size == 0:
-        return mask.copy()
-    size = 2 * k + 1
-    return ndimage.maximum_filter(mask.astype(np.uint8), size=size, mode="constant", cval=0) > 0
+def dilate(masks: np.ndarray, k: int) -> np.ndarray:
+    """Boolean masks (..., ny, nx) dilated by a (2k + 1)-square, nothing outside the grid.
+
+    Separable: an OR of the shifts along y, then along x (scipy's ``maximum_filter`` gives
+    the same; not used, so that sweep workers need not import scipy).
+    """
+    out = np.asarray(masks, dtype=bool).copy()
+    for axis in (-2, -1):
+        src, n = out.copy(), out.shape[axis]
+        for d in range(1, min(k, n - 1) + 1):
+            ahead = [slice(None)] * out.ndim
+            behind = [slice(None)] * out.ndim
+            ahead[axis], behind[axis] = slice(d, None), slice(None, n - d)
+            out[tuple(ahead)] |= src[tuple(behind)]
+            out[tuple(behind)] |= src[tuple(ahead)]
+    return out

@@ -1,6 +1,21 @@
-"""Parameter sweeps: the config (``config``), preparation, per-point evaluation, storage and the runner."""
+"""Parameter sweeps: the config (``config``), preparation, per-point evaluation, storage and the runner.
 
-from .config import SweepConfig, load_config, parse_config
-from .runner import SweepOutcome, run_sweep
+The names below are imported on first use: a worker process imports ``sweep.evaluate``
+alone, without the config's and the runner's libraries (pandas, joblib).
+"""
 
-__all__ = ["SweepConfig", "SweepOutcome", "load_config", "parse_config", "run_sweep"]
+import importlib
+
+_NAMES = {"SweepConfig": ".config", "load_config": ".config", "parse_config": ".config",
+          "SweepOutcome": ".runner", "run_sweep": ".runner"}
+
+__all__ = sorted(_NAMES)
+
+
+def __getattr__(name: str):
+    if name in _NAMES:
+        return getattr(importlib.import_module(_NAMES[name], __name__), name)
+    try:  # a submodule (``sweep.config``), as an eager import would have left it
+        return importlib.import_module(f".{name}", __name__)
+    except ModuleNotFoundError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None

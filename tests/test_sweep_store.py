@@ -465,3 +465,30 @@ def test_a_full_disk_with_real_workers_is_one_line_on_stderr(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("Error: ") and "No space left on device" in lines[0], lines
     assert "chunks/chunk-" in lines[0] and "internal error" not in lines[0]
     assert manifest(out)["status"] == "failed"
+
+
+@pytest.mark.parametrize("extra", ["empty", "duplicate", "foreign"])
+def test_checking_the_chunks_as_one_table_sets_aside_what_checking_each_does(copy_of_done, extra):
+    """The consolidation checks chunks of one schema as one table; a chunk the per-chunk check
+    refuses (an empty one, another point's parameters) is still set aside, and a point in
+    two valid chunks is kept once."""
+    cfg_path, out = copy_of_done
+    expected = pd.read_parquet(out / "results.parquet")
+    first = sorted((out / "chunks").glob("chunk-*.parquet"))[0]
+    frame = pd.read_parquet(first)
+    added = out / "chunks" / "chunk-9999999-added.parquet"
+    if extra == "empty":
+        run_store.chunks.write(added, frame.iloc[:0])
+    elif extra == "duplicate":
+        run_store.chunks.write(added, frame.iloc[:2])
+    else:
+        foreign = frame.copy()
+        foreign["p5"] = foreign["p5"] * 2
+        run_store.chunks.write(added, foreign)
+    result = sweep(cfg_path, out)
+    assert result.exit_code == 0, result.output
+    set_aside = (out / "chunks" / f"corrupt-{added.name}").exists()
+    assert set_aside == (extra != "duplicate"), result.stderr
+    frame = assert_complete(out)
+    columns = [c for c in expected.columns if c != "build_ms"]
+    pd.testing.assert_frame_equal(frame[columns], expected[columns])

@@ -25,6 +25,7 @@ import platform
 import shutil
 import uuid
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -305,17 +306,46 @@ class RunStore:
         return sorted(self.chunks.glob("chunk-*.parquet"))
 
     def _valid_chunks(self, points: pd.DataFrame, measures: dict | None) -> list[pd.DataFrame]:
-        """The rows of every chunk that passes :func:`chunks.check`; the others are set aside."""
-        frames = []
-        for path in self._chunk_paths():
+        """The rows of every chunk that passes :func:`chunks.check`; the others are set aside.
+
+        Chunks of one schema are checked as one table (one check instead of one per chunk:
+        most of a consolidation's time); if that table fails, or the schemas differ, or a
+        chunk is empty, or a point is in two chunks, each chunk is checked alone to find the
+        bad ones. The chunks are read by a few threads.
+        """
+        def read(path):  # what is on disk, even for this run's chunks
             try:
-                frame = chunks.read(path)  # what is on disk, even for this run's chunks: that is what counts
+                return chunks.read(path)
+            except chunks.BadChunk as exc:
+                return exc
+
+        paths = self._chunk_paths()
+        with ThreadPoolExecutor(max_workers=min(4, os.cpu_count() or 1)) as pool:  # Parquet decodes without the GIL
+            results = list(pool.map(read, paths))
+        readable = []
+        for path, result in zip(paths, results):
+            if isinstance(result, chunks.BadChunk):
+                self._set_aside(path, str(result))
+            else:
+                readable.append((path, result))
+        frames = [frame for _, frame in readable]
+        schemas = {(tuple(map(str, f.columns)), tuple(map(str, f.dtypes))) for f in frames}
+        if len(frames) > 1 and len(schemas) == 1 and all(len(f) for f in frames):  # an empty chunk: set aside below
+            whole = pd.concat(frames, ignore_index=True)
+            try:
+                chunks.check(whole, points, measures)  # refuses a point in two chunks too
+                return frames
+            except chunks.BadChunk:
+                pass  # one chunk or more is bad: find which
+        valid = []
+        for path, frame in readable:
+            try:
                 chunks.check(frame, points, measures)
             except chunks.BadChunk as exc:
                 self._set_aside(path, str(exc))
             else:
-                frames.append(frame)
-        return frames
+                valid.append(frame)
+        return valid
 
     def _set_aside(self, path: Path, reason: str) -> None:
         """Move a bad chunk to ``corrupt-<name>`` (kept for a post-mortem), with a warning."""

@@ -25,4 +25,4 @@ metrics:
   window: [3, 3]           # derivative window: 8 neighbours
   bins: 14                 # VSDNS histogram bins
 truth: data/paper-room/world.yaml
-backend: loky
+backend: threads          # threads in this process (default) | loky: worker processes | dask: a cluster

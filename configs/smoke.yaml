@@ -20,4 +20,4 @@ metrics:
   bins: 14
 truth: data/paper-room/world.yaml
 jobs: 2
-backend: loky
+backend: threads          # threads in this process (default) | loky: worker processes | dask: a cluster

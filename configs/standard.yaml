@@ -20,4 +20,4 @@ metrics:
   window: [3, 3]
   bins: 14
 truth: data/paper-room/world.yaml
-backend: loky
+backend: threads          # threads in this process (default) | loky: worker processes | dask: a cluster

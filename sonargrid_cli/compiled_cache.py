@@ -88,3 +88,30 @@ def configure() -> None:
         return
     numba.config.CACHE_DIR = str(directory)
     os.environ["NUMBA_CACHE_DIR"] = str(directory)  # worker processes inherit it
+
+
+def _marker(name: str) -> Path | None:
+    import numba
+
+    directory = numba.config.CACHE_DIR
+    return Path(directory) / f"warm-{name}" if directory else None
+
+
+def is_warm(names) -> bool:
+    """Whether numba's cache directory holds the compiled code of each of ``names`` (as
+    :func:`mark_warm` marked it): a run in threads then loads it instead of compiling it
+    under numba's one compiler lock. False without a cache directory."""
+    markers = [_marker(name) for name in names]
+    return all(m is not None and m.exists() for m in markers)
+
+
+def mark_warm(names) -> None:
+    """Mark the code of ``names`` compiled into the cache directory (no directory, or one that
+    cannot be written: nothing marked, the next run compiles again)."""
+    for name in names:
+        marker = _marker(name)
+        if marker is not None:
+            try:
+                marker.touch()
+            except OSError:
+                pass

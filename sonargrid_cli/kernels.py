@@ -30,7 +30,7 @@ def _log_odds(o):
     return math.log(o)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                    logodds, moments, count, total, total_sq):
     """Add every reading's evidence to the per-cell sums, for one parameter set.
@@ -78,7 +78,7 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
                 logodds[part, c] += _log_odds(odds[part, c])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def accumulate_maps(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                     members, logodds, moments, count, total, total_sq):
     """:func:`accumulate_map` for K parameter sets of one model and one extent in one pass over the table.

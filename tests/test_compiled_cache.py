@@ -80,3 +80,15 @@ def test_a_users_cpu_choice_is_left_alone(tmp_path):
     shown = subprocess.run([sys.executable, "-c", "import os, sonargrid_cli; print(os.environ['NUMBA_CPU_FEATURES'])"],
                            env=env, capture_output=True, text=True, check=True).stdout.strip()
     assert shown == "+sse2"
+
+
+def test_warm_marks_are_per_name_in_the_cache_directory(tmp_path, monkeypatch):
+    import numba
+
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
+    assert not compiled_cache.is_warm(["measures"])
+    compiled_cache.mark_warm(["measures"])
+    assert compiled_cache.is_warm(["measures"]) and not compiled_cache.is_warm(["measures", "batched-ros"])
+    monkeypatch.setattr(numba.config, "CACHE_DIR", "")  # no cache directory: never warm, nothing written
+    compiled_cache.mark_warm(["measures"])
+    assert not compiled_cache.is_warm(["measures"])

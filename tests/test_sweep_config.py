@@ -94,7 +94,7 @@ def test_paper_yaml_other_fields():
     assert cfg.grid.resolution == 0.1 and cfg.grid.size == (100, 100) and cfg.grid.origin is None
     assert cfg.model == "proposed" and cfg.max_range_policy == "drop"
     assert (cfg.metrics.threshold, cfg.metrics.window, cfg.metrics.bins) == (0.5, (3, 3), 14)
-    assert cfg.backend == "loky" and cfg.scheduler is None
+    assert cfg.backend == "threads" and cfg.scheduler is None
 
 
 def test_standard_and_smoke_configs():
@@ -308,7 +308,7 @@ ERROR_CASES = [
     (BASE + "sonars: [0, BIG]\n", "sweep.yaml:8: sonars[1]: must be in 0..255"),
     (BASE.replace("model: proposed", "model: propsed"), "sweep.yaml:4: model: must be one of proposed, standard, elfes, ros, mrpt; got 'propsed' (did you mean 'proposed'?)"),
     (BASE + "max_range_policy: clamp\n", "sweep.yaml:8: max_range_policy: must be one of drop, free"),
-    (BASE + "backend: ray\n", "sweep.yaml:8: backend: must be one of loky, dask"),
+    (BASE + "backend: ray\n", "sweep.yaml:8: backend: must be one of threads, loky, dask"),
     (BASE + "scheduler: tcp://h:8786\n", "sweep.yaml:8: scheduler: only applies to backend dask"),
     (BASE + "backend: dask\nscheduler: h:8786\n", "sweep.yaml:9: scheduler: must be tcp://HOST:PORT"),
     (BASE + "backend: dask\nscheduler: tcp://h:99999\n", "sweep.yaml:9: scheduler: must be tcp://HOST:PORT with a port in 1..65535"),

@@ -1,4 +1,4 @@
-"""Running sweeps: results, resume after a kill, refusals, failures, Dask equals loky."""
+"""Running sweeps: results, resume after a kill, refusals, failures, every backend gives the same results."""
 
 import math
 import os
@@ -205,12 +205,13 @@ def _wait_for_chunks(out: Path, n: int, proc, timeout=120):
     pytest.fail("no chunks appeared")
 
 
-@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
-def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, finished, sig):
+@pytest.mark.parametrize("sig, backend", [(signal.SIGKILL, "threads"), (signal.SIGINT, "threads"),
+                                          (signal.SIGKILL, "loky"), (signal.SIGINT, "loky")])
+def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, finished, sig, backend):
     # a bigger sweep (96 points) on the same logs as the module's finished run
     cfg_path = make_config(tmp_path, p5="[6, 8, 10, 15, 20, 25, 30, 40]", p2="[0.05, 0.1, 0.15]", steps=400)
     out = tmp_path / "run"
-    proc = _sweep_process(cfg_path, out)
+    proc = _sweep_process(cfg_path, out, "--backend", backend)
     _wait_for_chunks(out, 3, proc)
     os.killpg(proc.pid, sig)
     proc.wait(timeout=60)
@@ -229,13 +230,22 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, finished, sig)
     pd.testing.assert_frame_equal(frame[METRIC_COLUMNS], expected[METRIC_COLUMNS])
 
 
-def test_dask_backend_equals_loky(finished, tmp_path):
-    pytest.importorskip("distributed")
-    _, cfg, _, loky_frame = finished
-    outcome = run_sweep(cfg, tmp_path / "dask", jobs=2, backend="dask", progress=False)
+@pytest.mark.parametrize("backend", ["loky", "dask"])
+def test_every_backend_gives_the_threads_results(finished, tmp_path, backend):
+    if backend == "dask":
+        pytest.importorskip("distributed")
+    _, cfg, _, threads_frame = finished  # the default backend: threads
+    outcome = run_sweep(cfg, tmp_path / backend, jobs=2, backend=backend, progress=False)
     assert outcome.n_done == 24
-    dask_frame = pd.read_parquet(tmp_path / "dask" / "results.parquet")
-    pd.testing.assert_frame_equal(dask_frame[["point", *METRIC_COLUMNS]], loky_frame[["point", *METRIC_COLUMNS]])
+    frame = pd.read_parquet(tmp_path / backend / "results.parquet")
+    pd.testing.assert_frame_equal(frame[["point", *METRIC_COLUMNS]], threads_frame[["point", *METRIC_COLUMNS]])
+
+
+def test_a_threads_sweep_leaves_no_tables_mapped_in_this_process(finished):
+    from sonargrid_cli.sweep import evaluate
+
+    d, _, _, _ = finished
+    assert not [key for key in evaluate._TABLES if key.startswith(str(d / "run"))]
 
 
 def test_dry_run_of_the_bundled_paper_config_says_1440():
@@ -332,7 +342,7 @@ def test_workers_end_when_the_sweep_alone_is_killed(tmp_path):
     """SIGKILL of the sweep's process only (not its group): its loky workers follow within a second."""
     cfg_path = make_config(tmp_path, p5="[6, 8, 10, 15, 20, 25, 30, 40]", p2="[0.05, 0.1, 0.15]")
     out = tmp_path / "run"
-    proc = _sweep_process(cfg_path, out, "--jobs", "2")
+    proc = _sweep_process(cfg_path, out, "--jobs", "2", "--backend", "loky")
     try:
         _wait_for_chunks(out, 1, proc)
         workers = _children(proc.pid)
@@ -345,3 +355,25 @@ def test_workers_end_when_the_sweep_alone_is_killed(tmp_path):
         assert not any(_alive(w) for w in workers), "workers outlived their sweep"
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # whatever is left of this test's process group
+
+
+@pytest.mark.parametrize("warm", [True, False])
+def test_threads_compile_in_worker_processes_only_when_the_cache_is_cold(tmp_path, finished, monkeypatch, warm):
+    from sonargrid_cli import compiled_cache
+    from sonargrid_cli.sweep import runner
+
+    entered = []
+    backend = runner._backend
+
+    def recording(name, scheduler, jobs):
+        entered.append(name)
+        return backend(name, scheduler, jobs)
+
+    monkeypatch.setattr(runner, "_backend", recording)
+    monkeypatch.setattr(compiled_cache, "is_warm", lambda names: warm)
+    _, cfg, _, threads_frame = finished
+    outcome = run_sweep(cfg, tmp_path / "run", jobs=2, backend="threads", progress=False)
+    assert outcome.n_done == 24
+    assert entered == (["threads"] if warm else ["threads", "loky"])
+    frame = pd.read_parquet(tmp_path / "run" / "results.parquet")
+    pd.testing.assert_frame_equal(frame[["point", *METRIC_COLUMNS]], threads_frame[["point", *METRIC_COLUMNS]])

@@ -452,13 +452,15 @@ DISK_FULL = textwrap.dedent("""
 """)
 
 
-@pytest.mark.realtime  # about 8 s: a sweep process with two loky workers
-def test_a_full_disk_with_real_workers_is_one_line_on_stderr(tmp_path):
+@pytest.mark.realtime  # about 8 s: a sweep process with two workers
+@pytest.mark.parametrize("backend", ["threads", "loky"])
+def test_a_full_disk_with_real_workers_is_one_line_on_stderr(tmp_path, backend):
     cfg_path, out = make_config(tmp_path), tmp_path / "run"
     script = tmp_path / "disk_full.py"
     script.write_text(DISK_FULL)
     proc = subprocess.run([sys.executable, str(script), "sweep", str(cfg_path), "--out", str(out), "-q",
-                           "--jobs", "2", "--task-size", "2"], capture_output=True, text=True, timeout=120,
+                           "--jobs", "2", "--task-size", "2", "--backend", backend], capture_output=True, text=True,
+                          timeout=120,
                           env=dict(os.environ, PYTHONPATH=PACKAGE_ROOT))
     assert proc.returncode == 1, proc.stderr
     lines = [line for line in proc.stderr.strip().splitlines() if not line.startswith("warning: ")]

@@ -37,8 +37,10 @@ def _scheduler(ctx, param, value):
 @click.argument("config", required=False, type=click.Path(path_type=Path))
 @click.option("--out", type=click.Path(path_type=Path), help="Run directory (default: runs/<name>).")
 @click.option("--jobs", "-j", type=click.IntRange(min=1), callback=_jobs,
-              help="Worker processes (default: the config's, else all cores).")
-@click.option("--backend", type=click.Choice(["loky", "dask"]), help="joblib backend (default: the config's, else loky).")
+              help="Workers (default: the config's, else all cores).")
+@click.option("--backend", type=click.Choice(["threads", "loky", "dask"]),
+              help="threads in this process, loky worker processes, or a dask cluster (default: the config's, "
+                   "else threads).")
 @click.option("--scheduler", metavar="tcp://HOST:PORT", callback=_scheduler,
               help="dask.distributed scheduler to run on (with --backend dask; default: a local cluster).")
 @click.option("--save-maps", is_flag=True, help="Keep every posterior map in maps.npy (float32, points x ny x nx).")
@@ -53,7 +55,7 @@ def sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_s
 
     CONFIG is a path or a bundled config's name: paper, smoke or standard.
 
-    Builds one map per parameter set on joblib workers and writes every goodness
+    Builds one map per parameter set on joblib workers (threads by default) and writes every goodness
     measure to RUN_DIR/results.parquet. Killed or interrupted, the same command
     resumes where it stopped.
 

@@ -26,7 +26,7 @@ from ..geometry import GeometryTable, Grid
 from ..models.evaluate import N_COEFFICIENTS, cell_value, extent_passes, reading_coefficients, specialise
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def masses_from_p(p):
     """(m(O), m(E), m(U)) of a reading's value P(s|O) of one cell."""
     if p > 0.5:
@@ -34,7 +34,7 @@ def masses_from_p(p):
     return 0.0, 1.0 - 2.0 * p, 2.0 * p
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def combine(o1, e1, u1, o2, e2, u2):
     """Dempster's rule on {O, E}: ``(o, e, u, K)``; at K = 1 the first masses come back unchanged.
 
@@ -51,7 +51,7 @@ def combine(o1, e1, u1, o2, e2, u2):
     return o / norm, e / norm, u / norm, o1 * e2 + e1 * o2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _update(masses, conflict, updates, events, m, c, o2, e2, u2):
     o, e, u, k = combine(masses[m, c, 0], masses[m, c, 1], masses[m, c, 2], o2, e2, u2)
     masses[m, c, 0] = o
@@ -63,7 +63,7 @@ def _update(masses, conflict, updates, events, m, c, o2, e2, u2):
         events[m] += 1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                   parts, masses, conflict, updates, events):
     """Combine every reading's evidence into the cells' masses, in log order, in one pass.
@@ -96,7 +96,7 @@ def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, a
                 _update(masses, conflict, updates, events, part, c, o2, e2, u2)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, nogil=True, error_model="numpy")
 def accumulate_ds_many(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                        parts, members, masses, conflict, updates, events):
     """:func:`accumulate_ds` for K parameter sets of one model and one extent in one pass.

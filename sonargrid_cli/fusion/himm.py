@@ -46,7 +46,7 @@ ECHO_REACH = math.sqrt(0.5)  # half a cell's diagonal
 GRO_NEIGHBOUR_WEIGHT = 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _gro(cv, m, c, nx, ny):
     """The growth-rate operator on cell c of map row m (its CV already has I+ added)."""
     ix = c % nx
@@ -65,19 +65,19 @@ def _gro(cv, m, c, nx, ny):
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _decrement(cv, m, c):
     cv[m, c] = max(cv[m, c] - I_MINUS, 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _increment(cv, m, c, gro, nx, ny):
     cv[m, c] = min(cv[m, c] + I_PLUS, CV_MAX)
     if gro:
         cv[m, c] = min(_gro(cv, m, c, nx, ny), CV_MAX)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _echo_row(r, alpha, lo, hi, s_k):
     """The row nearest the echo point, within half a cell's diagonal (first of equals), or -1."""
     echo = -1
@@ -95,7 +95,7 @@ def _echo_row(r, alpha, lo, hi, s_k):
     return echo
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def accumulate_himm(offsets, cell, r, alpha, s, free, cycle, parts, gro, nx, ny, cv):
     """Apply every reading, in log order, to the certainty values ``cv`` (maps, cells).
 

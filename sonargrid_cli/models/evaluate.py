@@ -13,6 +13,7 @@ another model.
 
 from __future__ import annotations
 
+import threading
 import types
 
 import numpy as np
@@ -62,6 +63,7 @@ def cell_value(code, coefficients, k, r, alpha):
 
 
 _SPECIALISED: dict[tuple, object] = {}
+_SPECIALISING = threading.Lock()
 
 
 def specialise(kernel, code: int):
@@ -77,20 +79,25 @@ def specialise(kernel, code: int):
     """
     entry = registry.by_code(code)
     key = (kernel, code)
-    if key not in _SPECIALISED:
-        fn = getattr(kernel, "py_func", kernel)  # plain Python under NUMBA_DISABLE_JIT=1: stays so
-        name = f"{fn.__name__}__{entry.name}"
-        env = {**fn.__globals__, "reading_coefficients": entry.reading, "cell_value": entry.cell}
-        copy = types.FunctionType(fn.__code__.replace(co_name=name, co_qualname=name), env, name,
-                                  fn.__defaults__, fn.__closure__)
-        copy.__qualname__ = name
-        copy.__module__ = fn.__module__
-        if fn is kernel:
-            _SPECIALISED[key] = copy
-        else:
-            options = {k: v for k, v in kernel.targetoptions.items() if k != "nopython"}
-            _SPECIALISED[key] = njit(**{**options, "cache": entry.builtin})(copy)
+    with _SPECIALISING:  # one copy per process, whichever worker thread asks first
+        if key not in _SPECIALISED:
+            _SPECIALISED[key] = _specialised_copy(kernel, entry)
     return _SPECIALISED[key]
+
+
+def _specialised_copy(kernel, entry):
+    """A new function of ``kernel``'s code with the model's formulas bound in (see :func:`specialise`)."""
+    fn = getattr(kernel, "py_func", kernel)  # plain Python under NUMBA_DISABLE_JIT=1: stays so
+    name = f"{fn.__name__}__{entry.name}"
+    env = {**fn.__globals__, "reading_coefficients": entry.reading, "cell_value": entry.cell}
+    copy = types.FunctionType(fn.__code__.replace(co_name=name, co_qualname=name), env, name,
+                              fn.__defaults__, fn.__closure__)
+    copy.__qualname__ = name
+    copy.__module__ = fn.__module__
+    if fn is kernel:
+        return copy
+    options = {k: v for k, v in kernel.targetoptions.items() if k != "nopython"}
+    return njit(**{**options, "cache": entry.builtin})(copy)
 
 
 def extent_passes(kernel, table, models, parts: int, caller: str):
@@ -116,7 +123,7 @@ def extent_passes(kernel, table, models, parts: int, caller: str):
     return code, specialise(kernel, code), passes
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _evaluate_flat(code, params, r, alpha, s, free, out):
     column = np.empty(N_COEFFICIENTS)
     coefficients = column.reshape((N_COEFFICIENTS, 1))

@@ -46,7 +46,11 @@ Keys
     A world YAML (``.yaml``/``.yml``) or a truth raster ``.npy`` with a
     ``.yaml`` of the same stem beside it.
 ``jobs`` (int in 1..1024 or null = all cores)
-``backend`` (``loky`` | ``dask``, default ``loky``)
+``backend`` (``threads`` | ``loky`` | ``dask``, default ``threads``)
+    ``threads``: worker threads in this process (the map kernels and the measures'
+    passes are compiled and release the GIL; no process to start, no table to share);
+    ``loky``: worker processes, each a point's crash or memory blow-up apart from the
+    sweep's; ``dask``: a dask.distributed cluster, e.g. many machines.
 ``scheduler`` (``tcp://HOST:PORT`` or null)
     Only with ``backend: dask``. ``backend: dask`` without a scheduler is
     allowed and means a local cluster started by the runner.
@@ -121,7 +125,7 @@ GRID_KEYS = ("resolution", "size", "origin")
 METRIC_KEYS = ("threshold", "window", "bins")
 RANGE_KEYS = ("min", "max", "step")
 MAX_RANGE_POLICIES = ("drop", "free")
-BACKENDS = ("loky", "dask")
+BACKENDS = ("threads", "loky", "dask")
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 _SCHEDULER_RE = re.compile(r"^tcp://(?P<host>[^\s:/]+|\[[0-9A-Fa-f:]+\]):(?P<port>\d{1,5})$")
 
@@ -831,7 +835,7 @@ def parse_config(
     if data.get("jobs") is not None:
         jobs = _bounded(ctx, ("jobs",), _integer(ctx, ("jobs",), data["jobs"]), 1, MAX_JOBS,
                         " workers, or null for all cores")
-    backend = _choice(ctx, ("backend",), data.get("backend", "loky"), BACKENDS)
+    backend = _choice(ctx, ("backend",), data.get("backend", "threads"), BACKENDS)
     scheduler = data.get("scheduler")
     if scheduler is not None:
         if backend != "dask":

@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from .. import compiled_cache
 from ..geometry import GeometryTable, Grid
 from ..fusion import rules
 from ..fusion.dempster import build_ds_maps
@@ -118,15 +120,21 @@ class Task:
 
 def warm_up(models: tuple[str, ...] = ()) -> int:
     """The task each worker gets while the sweep builds its tables: by running it, the worker
-    has imported this module (numba, pandas, the package), and compiled, or loaded from
-    numba's cache, the batched Bayes kernel of each of ``models`` for the types of the
-    memory-mapped tables, and the measures' compiled passes, so the compiling runs in the
-    workers, beside the parent's.
+    has imported this module, and compiled, or loaded from numba's cache, the batched Bayes
+    kernel of each of ``models`` for the types of the memory-mapped tables, and the
+    measures' compiled passes, so the compiling runs in the workers, beside the parent's.
+    The cache is then marked warm for them (:func:`warm_names`).
     """
     for name in models:
         compile_batched_kernel(name)
     batched.warm_up()
+    compiled_cache.mark_warm(warm_names(models))
     return os.getpid()
+
+
+def warm_names(models) -> tuple[str, ...]:
+    """What :func:`warm_up` of ``models`` compiles, as ``compiled_cache`` marks it."""
+    return ("measures", *(f"batched-{name}" for name in models))
 
 
 def compile_batched_kernel(model_name: str) -> None:
@@ -148,16 +156,27 @@ def compile_batched_kernel(model_name: str) -> None:
     build_maps(GeometryTable(Grid(1.0, 1, 1), 360.0, math.inf, *arrays), [model], parts=2)
 
 
-# Per worker process: each table is loaded once per build. Workers outlive a sweep
-# (loky reuses them), and a later sweep may install new tables at the same path.
+# Per worker process: each table is loaded once per build, by whichever worker thread
+# asks first. Workers outlive a sweep (loky reuses them), and a later sweep may install
+# new tables at the same path.
 _TABLES: dict[str, tuple[str, GeometryTable]] = {}
+_LOADING = threading.Lock()
 
 
 def _table(directory: str, build: str) -> GeometryTable:
-    cached = _TABLES.get(directory)
-    if cached is None or cached[0] != build:
-        _TABLES[directory] = (build, GeometryTable.load(directory, mmap=True))
-    return _TABLES[directory][1]
+    with _LOADING:
+        cached = _TABLES.get(directory)
+        if cached is None or cached[0] != build:
+            _TABLES[directory] = (build, GeometryTable.load(directory, mmap=True))
+        return _TABLES[directory][1]
+
+
+def forget_tables(directories) -> None:
+    """Drop this process's memory maps of ``directories``' tables (a finished sweep's, under
+    the threads backend: its workers are this process)."""
+    with _LOADING:
+        for directory in directories:
+            _TABLES.pop(str(directory), None)
 
 
 def run_task(task: Task, batch: bool = True):

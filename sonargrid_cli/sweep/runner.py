@@ -21,7 +21,7 @@ from ..fusion import rules
 from ..errors import InputError, ParameterError, SonargridError
 from . import chunks
 from .config import SweepConfig
-from .evaluate import Task, run_task, task_table_dirs, warm_up
+from .evaluate import Task, forget_tables, run_task, task_table_dirs, warm_names, warm_up
 from .prepare import load_logs, prepare, sweep_grid
 from .store import RunStore, RunWriteError, config_hash, file_hash, machine, now, versions
 from .watchdog import init_worker
@@ -122,6 +122,10 @@ def _sigterm_as_interrupt():
 def _backend(backend: str, scheduler: str | None, jobs: int):
     from joblib import parallel_config
 
+    if backend == "threads":  # the kernels release the GIL: threads run them side by side
+        with parallel_config(backend="threading", n_jobs=jobs):
+            yield
+        return
     if backend == "loky":  # each worker ends when this process does, even by SIGKILL
         with parallel_config(backend="loky", n_jobs=jobs, initializer=init_worker, initargs=(os.getpid(),)):
             yield
@@ -208,9 +212,12 @@ def _interrupted_in_preparation(store: RunStore, manifest: dict, config: SweepCo
 
 def _run(store: RunStore, manifest: dict, config: SweepConfig, run_dir: Path, jobs: int, backend: str,
          scheduler: str | None, progress: bool, task_size: int | None, started: float) -> SweepOutcome:
-    with contextlib.ExitStack() as workers:  # whatever happens, the backend is left
-        return _run_with(workers, store, manifest, config, run_dir, jobs, backend, scheduler, progress,
-                         task_size, started)
+    try:
+        with contextlib.ExitStack() as workers:  # whatever happens, the backend is left
+            return _run_with(workers, store, manifest, config, run_dir, jobs, backend, scheduler, progress,
+                             task_size, started)
+    finally:
+        forget_tables(task_table_dirs(run_dir, ("a", "b")).values())
 
 
 def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, config: SweepConfig,
@@ -225,8 +232,12 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
         # The workers start, and import the package, while this process builds the tables.
         workers.enter_context(_backend(backend, scheduler, jobs))
         compile_first = tuple(sorted({run.model for run in config.runs if run.fusion == rules.BAYES.name}))
-        warming = Parallel(return_as="generator_unordered")(delayed(warm_up)(compile_first[i::jobs])
-                                                             for i in range(jobs))
+        # Threads share numba's one compiler lock with the tables' kernels: with nothing in
+        # the cache yet (right after install), compile in worker processes, side by side.
+        cold = backend == "threads" and not compiled_cache.is_warm(warm_names(compile_first))
+        with _backend("loky", None, jobs) if cold else contextlib.nullcontext():
+            warming = Parallel(return_as="generator_unordered")(delayed(warm_up)(compile_first[i::jobs])
+                                                                 for i in range(jobs))
         workers.callback(_close_quietly, warming)
         t0 = time.perf_counter()
         built = store.new_table_dir()  # built apart, then renamed to tables/: never rewritten in place

@@ -1,6 +1,6 @@
 """How the sweep's cost grows: wall time and peak memory along three axes, with fitted exponents.
 
-    python benchmarks/bench_scaling.py [--quick] [--jobs 2] [--plot docs/scaling.png]
+    python benchmarks/bench_scaling.py [--quick] [--jobs 2] [--backend threads] [--plot docs/scaling.png]
 
 Each level is a whole ``run_sweep`` (preparation, both logs' tables, every measure) of a
 variant of configs/paper.yaml into a temporary directory, after one warm-up sweep so the
@@ -15,7 +15,8 @@ Full mode sweeps (a) and (b) at 360 sets (the paper's with p4 = 0.98), which tak
 minutes. ``--quick`` checks the script in about a minute: (a) 1x, 2x, 4x and (b) the two
 smaller grids at 30 sets, (c) 15, 30, 60 sets. Printed per level: sweep wall time, the
 table build inside it, maps, ms per map and peak memory (PSS of this process and all its
-workers, sampled every 0.1 s; each level starts fresh workers, as a new
+workers, sampled every 0.1 s; the default backend's workers are threads of this process;
+with ``--backend loky`` each level starts fresh worker processes, as a new
 ``sonargrid sweep`` does); per axis the exponent b of ``time ~ size^b`` (least squares
 on log-log). Only public APIs are used (parse_config, run_sweep, the log reader/writer).
 """
@@ -91,7 +92,7 @@ class Level:
     peak_mib: float
 
 
-def run_level(data: dict, work: Path, jobs: int) -> tuple[float, float, int, float]:
+def run_level(data: dict, work: Path, jobs: int, backend: str) -> tuple[float, float, int, float]:
     """One sweep of the config ``data``: wall s, table build s, maps, peak PSS MiB."""
     from joblib.externals.loky import get_reusable_executor
 
@@ -99,7 +100,7 @@ def run_level(data: dict, work: Path, jobs: int) -> tuple[float, float, int, flo
     out = Path(tempfile.mkdtemp(dir=work))
     get_reusable_executor().shutdown(wait=True)  # fresh workers: none holds an earlier level's tables
     with TreeMemory() as memory:
-        outcome = run_sweep(config, out / "run", jobs=jobs, backend="loky", progress=False, new=True)
+        outcome = run_sweep(config, out / "run", jobs=jobs, backend=backend, progress=False, new=True)
     if outcome.n_failed or outcome.n_done != outcome.n_points:
         raise SystemExit(f"sweep {config.name}: {outcome.n_failed} failed, {outcome.n_done}/{outcome.n_points} done")
     manifest = json.loads((out / "run" / "manifest.json").read_text())
@@ -121,7 +122,7 @@ def exponent(levels: list[Level]) -> float:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def sweep_levels(quick: bool, jobs: int, work: Path) -> list[Level]:
+def sweep_levels(quick: bool, jobs: int, work: Path, backend: str) -> list[Level]:
     base = yaml.safe_load(PAPER.read_text())
     factors, grids, set_counts, fixed_sets = plan(quick)
 
@@ -132,11 +133,11 @@ def sweep_levels(quick: bool, jobs: int, work: Path) -> list[Level]:
         data.update(changes)
         return data
 
-    run_level(config("warmup", parameters=parameter_sets(15)), work, jobs)  # compile or load the kernels
+    run_level(config("warmup", parameters=parameter_sets(15)), work, jobs, backend)  # compile or load the kernels
     levels = []
 
     def record(axis, size, label, data):
-        wall, table, maps, peak = run_level(data, work, jobs)
+        wall, table, maps, peak = run_level(data, work, jobs, backend)
         levels.append(Level(axis, size, label, wall, table, maps, peak))
         print(f"  {axis:<10} {label:<22} {wall:7.2f} s", flush=True)
 
@@ -194,17 +195,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a reduced run (about a minute) to check the script")
     parser.add_argument("--jobs", type=int, default=2, help="workers per sweep (default 2)")
+    parser.add_argument("--backend", choices=("threads", "loky"), default="threads",
+                        help="the sweeps' backend (default threads, the sweep's default)")
     parser.add_argument("--plot", type=Path, help="save the log-log plot here (PNG)")
     args = parser.parse_args()
     if args.jobs < 1:
         parser.error("--jobs must be >= 1")
     mode = "quick" if args.quick else "full"
-    print(f"scaling ({mode} mode, {args.jobs} workers): one sweep per level", flush=True)
+    print(f"scaling ({mode} mode, {args.jobs} {args.backend} workers): one sweep per level", flush=True)
     with tempfile.TemporaryDirectory(prefix="sonargrid-scaling-") as tmp:
-        levels = sweep_levels(args.quick, args.jobs, Path(tmp))
+        levels = sweep_levels(args.quick, args.jobs, Path(tmp), args.backend)
     print(table(levels))
     if args.plot is not None:
-        plot(levels, args.plot, f"sonargrid sweep scaling ({mode} mode, {args.jobs} workers)")
+        plot(levels, args.plot, f"sonargrid sweep scaling ({mode} mode, {args.jobs} {args.backend} workers)")
         print(f"plot: {args.plot}")
 
 

@@ -4,12 +4,14 @@
 
 Figures: readings, table rows and build time, ms per map (compiled kernel: one set per
 pass, and the K sets of one extent per pass as the sweep batches them), maps per second,
-the full sweep's wall time (2 maps per point: logs a and b) with 1 and 2 loky workers,
-then on a Dask cluster of 2 worker processes over TCP on the loopback (``dask scheduler``
-and two ``dask worker --nthreads 1``, as the README shows), with the cluster's start-up
-and the overhead against loky; peak memory of the whole process tree; and the speed
-ratio against the straightforward reference of tests/reference.py (its ms per map x the
-sweep's maps / the sweep's wall ms), run in this process on the same log.
+the full sweep's wall time (2 maps per point: logs a and b) with 1 and 2 workers of the
+default backend (threads), with 2 loky worker processes, then on a Dask cluster of 2
+worker processes over TCP on the loopback (``dask scheduler`` and two ``dask worker
+--nthreads 1``, as the README shows), with the cluster's start-up and the overhead against
+loky's processes and the threads; the cold sweep (a new process, an empty numba cache, from
+the command to its exit); peak memory of the whole process tree; and the speed ratio
+against the straightforward reference of tests/reference.py (its ms per map x the sweep's
+maps / the sweep's wall ms), run in this process on the same log.
 """
 
 from __future__ import annotations
@@ -151,17 +153,17 @@ def main() -> None:
     if args.skip_full:
         return
     walls = {}
-    for jobs in (1, 2):
+    for backend, jobs in (("threads", 1), ("threads", 2), ("loky", 2)):
         with tempfile.TemporaryDirectory() as tmp, TreeMemory() as memory:
-            outcome = run_sweep(config, Path(tmp) / "run", jobs=jobs, backend="loky", progress=False)
-        walls[jobs] = outcome.wall_s
-        print(f"full sweep, {jobs} worker(s): {outcome.n_done} points ({2 * outcome.n_done} maps + "
-              f"measures) in {outcome.wall_s:.1f} s wall, {outcome.n_failed} failed; "
+            outcome = run_sweep(config, Path(tmp) / "run", jobs=jobs, backend=backend, progress=False)
+        walls[backend, jobs] = outcome.wall_s
+        print(f"full sweep, {jobs} {backend} worker(s): {outcome.n_done} points ({2 * outcome.n_done} maps + "
+              f"measures) in {outcome.wall_s:.2f} s wall, {outcome.n_failed} failed; "
               f"peak memory {memory.peak_mib:.0f} MiB (PSS of this process and its workers); "
               f"{slow * 1e3 * 2 * outcome.n_done / (outcome.wall_s * 1e3):.0f}x the reference")
     cold_sweep(args.config)
     if not args.skip_dask:
-        dask_sweep(config, walls[2])
+        dask_sweep(config, walls["loky", 2], walls["threads", 2])
 
 
 def cold_sweep(config_path: str) -> None:
@@ -178,7 +180,7 @@ def cold_sweep(config_path: str) -> None:
           f"to its exit ({status})")
 
 
-def dask_sweep(config, loky_wall_s: float) -> None:
+def dask_sweep(config, loky_wall_s: float, threads_wall_s: float) -> None:
     """The same sweep on a Dask cluster of two worker processes over TCP, on the loopback."""
     try:
         import distributed  # noqa: F401
@@ -216,9 +218,11 @@ def dask_sweep(config, loky_wall_s: float) -> None:
         tasks = -(-outcome.n_done // 32)
         print(f"dask cluster ({address}, 2 worker processes over TCP): {outcome.n_done} points in "
               f"{outcome.wall_s:.1f} s wall, {outcome.n_failed} failed; peak memory {memory.peak_mib:.0f} MiB; "
-              f"cluster start-up {started:.1f} s (not in the wall); overhead against loky's 2 workers "
+              f"cluster start-up {started:.1f} s (not in the wall); overhead against loky's 2 worker processes "
               f"{outcome.wall_s - loky_wall_s:+.1f} s ({(outcome.wall_s / loky_wall_s - 1) * 100:+.0f}%, "
-              f"{(outcome.wall_s - loky_wall_s) / max(tasks, 1) * 1e3:+.0f} ms per task of up to 32 points)")
+              f"{(outcome.wall_s - loky_wall_s) / max(tasks, 1) * 1e3:+.0f} ms per task of up to 32 points), "
+              f"against 2 threads {outcome.wall_s - threads_wall_s:+.1f} s "
+              f"({(outcome.wall_s / threads_wall_s - 1) * 100:+.0f}%)")
     finally:
         for proc in reversed(procs):
             proc.terminate()

@@ -26,7 +26,6 @@ from .prepare import load_logs, prepare, sweep_grid
 from .store import RunStore, RunWriteError, config_hash, file_hash, machine, now, versions
 from .watchdog import init_worker
 
-BACKENDS = ("loky", "dask")
 _PACKAGE = Path(__file__).resolve().parents[1]  # sonargrid_cli/: its compiled files are scanned
 
 

@@ -132,3 +132,16 @@ def test_build_ds_maps_equals_build_ds_map_per_set(tmp_path):
             assert {n: v[k] for n, v in batch.measures().items()} == one.measures()
         if parts == 2:
             assert np.array_equal(batch.part_posteriors(1)[0], build_ds_map(table, models[0], parts=2).part_posterior(1))
+
+
+@pytest.mark.parametrize("models, workers", [(("proposed",), 2), (("proposed",), 1), (("elfes", "mrpt", "ros"), 2),
+                                             ((), 3), (("proposed", "ros"), 5)])
+def test_warm_up_tasks_deal_each_kernel_and_the_measures_to_one_worker(models, workers):
+    from sonargrid_cli.sweep.evaluate import warm_up_tasks
+
+    tasks = warm_up_tasks(models, workers)
+    assert 1 <= len(tasks) <= workers
+    dealt = [m for share, _ in tasks for m in share]
+    assert sorted(dealt) == sorted(models)  # each kernel compiled once, by one worker
+    assert [measures for _, measures in tasks].count(True) == 1
+    assert all(share or measures for share, measures in tasks)  # no idle warm-up task

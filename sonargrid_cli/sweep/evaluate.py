@@ -118,23 +118,34 @@ class Task:
     fusions: tuple[str, ...] = ()  # every rule label of the sweep: decides the rule-measure columns
 
 
-def warm_up(models: tuple[str, ...] = ()) -> int:
-    """The task each worker gets while the sweep builds its tables: by running it, the worker
-    has imported this module, and compiled, or loaded from numba's cache, the batched Bayes
-    kernel of each of ``models`` for the types of the memory-mapped tables, and the
-    measures' compiled passes, so the compiling runs in the workers, beside the parent's.
-    The cache is then marked warm for them (:func:`warm_names`).
+def warm_up(models: tuple[str, ...] = (), measures: bool = True) -> int:
+    """A task a worker gets while the sweep builds its tables: by running it, the worker has
+    imported this module, and compiled, or loaded from numba's cache, the batched Bayes
+    kernel of each of ``models`` for the types of the memory-mapped tables, and (with
+    ``measures``) the measures' compiled passes, so the compiling runs in the workers,
+    beside the parent's (:func:`warm_up_tasks` shares it out). The cache is then marked
+    warm for them (:func:`warm_names`).
     """
     for name in models:
         compile_batched_kernel(name)
-    batched.warm_up()
-    compiled_cache.mark_warm(warm_names(models))
+    if measures:
+        batched.warm_up()
+    compiled_cache.mark_warm(warm_names(models, measures))
     return os.getpid()
 
 
-def warm_names(models) -> tuple[str, ...]:
-    """What :func:`warm_up` of ``models`` compiles, as ``compiled_cache`` marks it."""
-    return ("measures", *(f"batched-{name}" for name in models))
+def warm_up_tasks(models: tuple[str, ...], n_workers: int) -> list[tuple[tuple[str, ...], bool]]:
+    """:func:`warm_up`'s arguments for each of ``n_workers``: the kernels of ``models`` and the
+    measures' passes dealt out in turn, so no two workers compile the same code (each loads
+    the rest from the cache at its first batch)."""
+    items = [*models, None]  # None: the measures
+    shares = [items[i::n_workers] for i in range(max(n_workers, 1))]
+    return [(tuple(m for m in share if m is not None), None in share) for share in shares if share]
+
+
+def warm_names(models, measures: bool = True) -> tuple[str, ...]:
+    """What :func:`warm_up` of ``models`` (and ``measures``) compiles, as ``compiled_cache`` marks it."""
+    return (*(("measures",) if measures else ()), *(f"batched-{name}" for name in models))
 
 
 def compile_batched_kernel(model_name: str) -> None:

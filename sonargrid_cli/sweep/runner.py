@@ -21,7 +21,7 @@ from ..fusion import rules
 from ..errors import InputError, ParameterError, SonargridError
 from . import chunks
 from .config import SweepConfig
-from .evaluate import Task, forget_tables, run_task, task_table_dirs, warm_names, warm_up
+from .evaluate import Task, forget_tables, run_task, task_table_dirs, warm_names, warm_up, warm_up_tasks
 from .prepare import load_logs, prepare, sweep_grid
 from .store import RunStore, RunWriteError, config_hash, file_hash, machine, now, versions
 from .watchdog import init_worker
@@ -235,8 +235,8 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
         # the cache yet (right after install), compile in worker processes, side by side.
         cold = backend == "threads" and not compiled_cache.is_warm(warm_names(compile_first))
         with _backend("loky", None, jobs) if cold else contextlib.nullcontext():
-            warming = Parallel(return_as="generator_unordered")(delayed(warm_up)(compile_first[i::jobs])
-                                                                 for i in range(jobs))
+            warming = Parallel(return_as="generator_unordered")(delayed(warm_up)(*share)
+                                                                 for share in warm_up_tasks(compile_first, jobs))
         workers.callback(_close_quietly, warming)
         t0 = time.perf_counter()
         built = store.new_table_dir()  # built apart, then renamed to tables/: never rewritten in place

@@ -91,10 +91,15 @@ def configure() -> None:
 
 
 def _marker(name: str) -> Path | None:
+    """``name``'s mark in the cache directory, for this numba and this CPU target (numba keeps
+    code compiled for another apart, and would compile again)."""
     import numba
 
     directory = numba.config.CACHE_DIR
-    return Path(directory) / f"warm-{name}" if directory else None
+    if not directory:
+        return None
+    target = f"{numba.__version__} {numba.config.CPU_NAME} {numba.config.CPU_FEATURES}"
+    return Path(directory) / f"warm-{name}-{hashlib.sha256(target.encode()).hexdigest()[:12]}"
 
 
 def is_warm(names) -> bool:

@@ -89,6 +89,10 @@ def test_warm_marks_are_per_name_in_the_cache_directory(tmp_path, monkeypatch):
     assert not compiled_cache.is_warm(["measures"])
     compiled_cache.mark_warm(["measures"])
     assert compiled_cache.is_warm(["measures"]) and not compiled_cache.is_warm(["measures", "batched-ros"])
+    monkeypatch.setattr(numba.config, "CPU_FEATURES", "+sse2")  # another target: its code is not there yet
+    assert not compiled_cache.is_warm(["measures"])
+    monkeypatch.undo()
+    monkeypatch.setattr(numba.config, "CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(numba.config, "CACHE_DIR", "")  # no cache directory: never warm, nothing written
     compiled_cache.mark_warm(["measures"])
     assert not compiled_cache.is_warm(["measures"])

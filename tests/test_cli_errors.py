@@ -362,3 +362,18 @@ def test_usage_errors_end_in_a_line_that_explains_itself(args, words):
     result = run(*args)
     assert result.stderr.splitlines()[0].startswith("Usage: ")
     one_line_error(result, *words, code=2)
+
+
+def test_map_keeps_existing_outputs_without_force(tmp_path):
+    log = small_log(tmp_path / "a.sonarlog")
+    npy, png = tmp_path / "map.npy", tmp_path / "map.png"
+    npy.write_bytes(b"an earlier map")
+    png.write_bytes(b"an earlier picture")
+    for option, path in (("--npy", npy), ("--png", png)):
+        one_line_error(run("map", log, option, path), f"{path} exists (use --force to overwrite)")
+    assert npy.read_bytes() == b"an earlier map" and png.read_bytes() == b"an earlier picture"
+    result = run("map", log, "--npy", npy, "--png", png, "--force")
+    assert result.exit_code == 0, result.output
+    assert np.load(npy).ndim == 2 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not [p.name for p in tmp_path.iterdir() if ".tmp-" in p.name]  # written whole, renamed into place
+    one_line_error(run("map", log, "--npy", npy, "--png", npy, "--force"), "is also --npy", code=2)

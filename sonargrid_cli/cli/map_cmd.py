@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 import numpy as np
 
+from ..atomic import write_atomically
 from ..errors import InputError
 from ..geometry.grid import MAX_COORDINATE_M
 from ..logs import SonarLog, read_log
@@ -61,8 +62,10 @@ def _parse_sonars(value: str | None):
               help="No-echo readings: ignored, or taken as empty space up to max range.")
 @click.option("--npy", type=click.Path(path_type=Path), help="Save the posterior grid (float64, shape (ny, nx)).")
 @click.option("--png", type=click.Path(path_type=Path), help="Save a picture of the map.")
+@click.option("--force", is_flag=True, help="Overwrite --npy and --png if they exist.")
 @one_line_errors
-def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars, max_range_policy, npy, png):
+def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars, max_range_policy, npy, png,
+                force):
     """Build one evidence-grid map of LOG with a sensor model.
 
     \b
@@ -85,6 +88,10 @@ def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars,
             raise click.BadParameter(f"{path} is a directory; give a file name", param_hint=option)
         if path is not None and not path.absolute().parent.is_dir():
             raise click.BadParameter(f"{path.parent}: no such directory", param_hint=option)
+        if path is not None and path.exists() and not force:
+            raise click.ClickException(f"{path} exists (use --force to overwrite)")
+    if npy is not None and png is not None and npy.absolute() == png.absolute():
+        raise click.BadParameter(f"{npy} is also --npy: give the picture another name", param_hint="--png")
     sonar_log = read_log(log)
     _check_bounds(sonar_log)
     chosen = sonar_list if sonar_list is not None else header_used_sonars(sonar_log)
@@ -107,9 +114,8 @@ def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars,
     click.echo(f"{log}: {len(sonar_log)} readings, grid {grid.nx}x{grid.ny} at {grid.resolution:g} m, "
                f"{model} model ({described}), {rule} fusion; known cells {int(np.sum(posterior != 0.5))}"
                f"{measures}")
-    if npy is not None:
-        with open(npy, "wb") as out:  # exactly this path: np.save(path) would add ".npy"
-            np.save(out, posterior)
+    if npy is not None:  # exactly this path (np.save(path) would add ".npy"), whole or not at all
+        write_atomically(npy, lambda out: np.save(out, posterior))
         click.echo(f"wrote {npy}")
     if png is not None:
         from ..render import save_map_png  # matplotlib only when a picture is asked for

@@ -10,6 +10,7 @@ matplotlib.use("Agg")  # headless: no display is ever needed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..atomic import write_atomically  # noqa: E402
 from ..geometry import Grid  # noqa: E402
 
 MAP_CMAP = "bwr"  # blue (0, empty) - white (0.5, unknown) - red (1, occupied)
@@ -30,15 +31,13 @@ def draw_map(ax, posterior: np.ndarray, grid: Grid, title: str | None = None, co
 
 
 def save_figure(fig, path: str | Path, tight_layout: bool = True, **savefig_kwargs) -> Path:
-    """Write a figure as PNG at exactly ``path`` (whatever its suffix) and free it."""
+    """Write a figure as PNG at exactly ``path`` (whatever its suffix), whole or not at all, and free it."""
     try:
         if tight_layout:
             fig.tight_layout()
-        with open(path, "wb") as out:
-            fig.savefig(out, format="png", **savefig_kwargs)
+        return write_atomically(path, lambda out: fig.savefig(out, format="png", **savefig_kwargs))
     finally:
         plt.close(fig)
-    return Path(path)
 
 
 def save_map_png(path: str | Path, posterior: np.ndarray, grid: Grid, title: str | None = None) -> Path:

@@ -1,6 +1,9 @@
 """The compiled-kernel cache and a run's fingerprint are keyed on every compiled source, found by scanning."""
 
+import os
 import shutil
+
+import pytest
 
 from sonargrid_cli import compiled_cache
 
@@ -71,15 +74,24 @@ def test_vector_features_lift_the_256_bit_preference_only_where_there_is_avx512(
     assert compiled_cache.vector_features(lifted) == lifted  # idempotent: a worker re-reading it
 
 
-def test_a_users_cpu_choice_is_left_alone(tmp_path):
-    import os
-    import subprocess
-    import sys
+@pytest.mark.parametrize("users", [None, "+sse2"])
+def test_the_features_are_lifted_unless_the_user_chose_them(tmp_path, monkeypatch, users):
+    import numba
+    import numba.core.codegen
 
-    env = {**os.environ, "NUMBA_CPU_FEATURES": "+sse2", "NUMBA_CACHE_DIR": str(tmp_path)}
-    shown = subprocess.run([sys.executable, "-c", "import os, sonargrid_cli; print(os.environ['NUMBA_CPU_FEATURES'])"],
-                           env=env, capture_output=True, text=True, check=True).stdout.strip()
-    assert shown == "+sse2"
+    if numba.config.DISABLE_JIT:
+        pytest.skip("uncompiled: nothing is compiled, so configure() leaves the CPU alone")
+
+    monkeypatch.setattr(numba.core.codegen, "get_host_cpu_features", lambda: "+avx2,+avx512f")  # any host
+    monkeypatch.setattr(numba.config, "CPU_FEATURES", users)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    if users is None:
+        monkeypatch.delenv("NUMBA_CPU_FEATURES", raising=False)
+    else:
+        monkeypatch.setenv("NUMBA_CPU_FEATURES", users)
+    compiled_cache.configure()
+    expected = "+avx2,+avx512f,-prefer-256-bit" if users is None else users
+    assert numba.config.CPU_FEATURES == expected and os.environ["NUMBA_CPU_FEATURES"] == expected
 
 
 def test_warm_marks_are_per_name_in_the_cache_directory(tmp_path, monkeypatch):

@@ -19,7 +19,12 @@ from sonargrid_cli.metrics import (
     occupied_f1,
 )
 from sonargrid_cli.metrics import batched
-from sonargrid_cli.metrics.vsdns import cell_moments, literal_vsdns_from_moments, vsdns_from_moments
+from sonargrid_cli.metrics.vsdns import (
+    cell_moments,
+    literal_sigma_from_moments,
+    literal_vsdns_from_moments,
+    vsdns_from_moments,
+)
 from sonargrid_cli.metrics.batched import (
     baron_correlation_many,
     derivative_noise_many,
@@ -243,3 +248,44 @@ def test_vsdns_pair_hand_values():
 def test_vsdns_pair_refuses_what_the_per_map_functions_refuse(count, total, total_sq, n_readings, message):
     with pytest.raises(MetricInputError, match=message):
         batched.vsdns_pair_many(np.array(count), np.array(total), np.array(total_sq), n_readings)
+
+
+def test_empty_stacks_give_empty_results():
+    empty = np.zeros((0, 4, 4))
+    truth = np.zeros((4, 4), dtype=bool)
+    assert derivative_noise_many(empty).total.shape == (0,)
+    assert mean_entropy_many(empty).shape == (0,) and map_score_many(empty, truth).shape == (0,)
+    assert map_agreement_many(empty, empty).agreement.shape == (0,)
+    assert occupied_agreement_many(empty, empty).agreement_all.shape == (0,)
+    literal, seen = batched.vsdns_pair_many(np.zeros((0, 16)), np.zeros((0, 16)), np.zeros((0, 16)), 3)
+    assert literal.shape == seen.shape == (0,)
+
+
+def test_vsdns_of_one_map_per_leading_index_whatever_its_shape():
+    count, total, total_sq = random_moments(5, 3, 12, 4)
+    grids = [a.reshape(3, 3, 4) for a in (count, total, total_sq)]
+    np.testing.assert_array_equal(batched.vsdns_many(*grids), batched.vsdns_many(count, total, total_sq))
+    np.testing.assert_array_equal(batched.literal_vsdns_many(*grids, 40), batched.literal_vsdns_many(count, total, total_sq, 40))
+
+
+def _refusal(call):
+    try:
+        call()
+    except Exception as exc:  # noqa: BLE001 - the refusal itself is what is compared
+        return type(exc), str(exc)
+    return None
+
+
+@pytest.mark.parametrize("count, total, total_sq, n_readings", [
+    ([[2.0]], [[1.0]], [[0.1]], 2.5),  # inconsistent moments and a fractional N: N is checked first
+    ([[-1.0]], [[0.0]], [[0.0]], None),  # a bad count and no N
+    ([[1.0]], [[0.1]], [[0.01]], None),  # good moments, no N
+    ([[3.0]], [[0.3]], [[0.03]], 2),  # N below the largest count
+    ([[1.0, 1.0]], [0.1, 0.1], [[0.01, 0.01]], 2),  # shapes differ
+    ([[1.0]], [[np.inf]], [[0.01]], 2),
+])
+def test_literal_vsdns_refuses_as_the_per_map_function_in_its_order(count, total, total_sq, n_readings):
+    args = [np.array(a) for a in (count, total, total_sq)]
+    per_map = _refusal(lambda: literal_sigma_from_moments(*args, n_readings))
+    assert per_map is not None
+    assert _refusal(lambda: batched.literal_vsdns_many(*args, n_readings)) == per_map

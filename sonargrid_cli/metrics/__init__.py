@@ -101,6 +101,10 @@ _SELECTION = ("DEFAULT_BINS", "HistogramChoice", "Regret", "histogram_choice", "
               "mean_choice", "minimum_choice", "regret", "spearman")
 
 
+def __dir__():
+    return sorted({*globals(), *_SELECTION})
+
+
 def __getattr__(name: str):
     if name in _SELECTION:
         return getattr(importlib.import_module(".selection", __name__), name)

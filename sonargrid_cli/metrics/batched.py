@@ -128,7 +128,7 @@ def derivative_noise_many(maps, window=(3, 3)) -> NoiseMeasures:
 
 def _flat(maps: np.ndarray) -> np.ndarray:
     """A validated (K, ny, nx) stack as the compiled passes take it: (K, cells), C-contiguous."""
-    return maps.reshape(maps.shape[0], -1)
+    return maps.reshape(maps.shape[0], maps.shape[1] * maps.shape[2])  # K = 0 too
 
 
 def _count(mask: np.ndarray) -> np.ndarray:
@@ -262,26 +262,34 @@ def vsdns_many(count, total, total_sq) -> np.ndarray:
 
 def literal_vsdns_many(count, total, total_sq, n_readings) -> np.ndarray:
     """``vsdns.literal_vsdns_from_moments`` of each row of (K, cells) accumulators (column ``vsdns``)."""
-    return vsdns_pair_many(count, total, total_sq, n_readings)[0]
+    return _vsdns_pair(count, total, total_sq, n_readings, UNKNOWN, literal=True)[0]
 
 
 def vsdns_pair_many(count, total, total_sq, n_readings, shift: float = UNKNOWN) -> tuple[np.ndarray, np.ndarray]:
     """The literal VSDNS over ``n_readings`` layers (all NaN for None) and the seen one of each
-    row of (K, cells) accumulators, from one pass: ``(literal, seen)``, each (K,).
+    map of (K, ...) accumulators (a map per leading index, as the per-map functions take one
+    map's), from one pass: ``(literal, seen)``, each (K,).
 
-    The inputs are checked as ``vsdns``' functions check them; an input they refuse is
-    refused here with their message (the numpy function is run for it).
+    The inputs are checked as ``vsdns``' functions check them, in their order (the moments,
+    the shift, N); an input they refuse is refused here with their message (the numpy
+    function is run for it).
     """
-    n, s, s2 = (np.ascontiguousarray(as_float_array(a, name, ndim=2))
-                for a, name in ((count, "count"), (total, "total"), (total_sq, "total_sq")))
-    h = _check_shift(shift)
-    literal = n_readings is not None
-    big_n = check_int(n_readings, "n_readings", 0) if literal else 0
-    if not (n.shape == s.shape == s2.shape) or stack_loops.moments_fault(n, s, s2):
+    return _vsdns_pair(count, total, total_sq, n_readings, shift, literal=n_readings is not None)
+
+
+def _vsdns_pair(count, total, total_sq, n_readings, shift, literal: bool) -> tuple[np.ndarray, np.ndarray]:
+    n, s, s2 = (as_float_array(a, name) for a, name in ((count, "count"), (total, "total"), (total_sq, "total_sq")))
+    if not (n.shape == s.shape == s2.shape) or stack_loops.moments_fault(*map(np.ascontiguousarray, (n, s, s2))):
         sigma_from_moments(count, total, total_sq)  # raises, saying what is wrong
+    h = _check_shift(shift)
+    big_n = check_int(n_readings, "n_readings", 0) if literal else 0
     if literal and n.size and n.max() > big_n:
         literal_sigma_from_moments(count, total, total_sq, big_n)  # raises: N below the largest count
-    values, bad = stack_loops.vsdns_pair(n, s, s2, big_n, h, MOMENT_RTOL * _moment_eps(total, total_sq))
+    if n.ndim == 0:
+        raise MetricInputError(f"count, total and total_sq must be (maps, cells) accumulators, got shape {n.shape}")
+    rows = (n.shape[0], int(np.prod(n.shape[1:])))
+    values, bad = stack_loops.vsdns_pair(*(np.ascontiguousarray(a).reshape(rows) for a in (n, s, s2)), big_n, h,
+                                         MOMENT_RTOL * _moment_eps(total, total_sq))
     if bad >= 0:
         sigma_from_moments(count, total, total_sq)  # raises, naming the cell
     return values[0], values[1]

@@ -17,5 +17,11 @@ def __getattr__(name: str):
         return getattr(importlib.import_module(_NAMES[name], __name__), name)
     try:  # a submodule (``sweep.config``), as an eager import would have left it
         return importlib.import_module(f".{name}", __name__)
-    except ModuleNotFoundError:
+    except ModuleNotFoundError as exc:
+        if exc.name != f"{__name__}.{name}":
+            raise  # the submodule exists, one of its imports is missing: say which
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+
+
+def __dir__():
+    return sorted({*globals(), *_NAMES})

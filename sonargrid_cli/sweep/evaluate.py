@@ -126,11 +126,14 @@ def warm_up(models: tuple[str, ...] = (), measures: bool = True) -> int:
     beside the parent's (:func:`warm_up_tasks` shares it out). The cache is then marked
     warm for them (:func:`warm_names`).
     """
+    from ..models import registry
+
     for name in models:
         compile_batched_kernel(name)
     if measures:
         batched.warm_up()
-    compiled_cache.mark_warm(warm_names(models, measures))
+    cached = tuple(name for name in models if name in registry.MODELS and registry.get(name).builtin)
+    compiled_cache.mark_warm(warm_names(cached, measures))  # a model from outside is compiled per process
     return os.getpid()
 
 

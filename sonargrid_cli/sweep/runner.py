@@ -234,9 +234,9 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
         # Threads share numba's one compiler lock with the tables' kernels: with nothing in
         # the cache yet (right after install), compile in worker processes, side by side.
         cold = backend == "threads" and not compiled_cache.is_warm(warm_names(compile_first))
-        with _backend("loky", None, jobs) if cold else contextlib.nullcontext():
-            warming = Parallel(return_as="generator_unordered")(delayed(warm_up)(*share)
-                                                                 for share in warm_up_tasks(compile_first, jobs))
+        shares = warm_up_tasks(compile_first, jobs)
+        with _backend("loky", None, len(shares)) if cold else contextlib.nullcontext():
+            warming = Parallel(return_as="generator_unordered")(delayed(warm_up)(*share) for share in shares)
         workers.callback(_close_quietly, warming)
         t0 = time.perf_counter()
         built = store.new_table_dir()  # built apart, then renamed to tables/: never rewritten in place

@@ -45,6 +45,7 @@ __all__ = [
     "vsdns_many",
     "literal_vsdns_many",
     "vsdns_pair_many",
+    "both_agreements_many",
     "warm_up",
     "occupied_f1_many",
 ]
@@ -149,13 +150,7 @@ class Agreements:
 
 def map_agreement_many(a, b, threshold: float = 0.5) -> Agreements:
     """Two-run agreement of map ``a[k]`` with ``b[k]`` for every k; see ``agreement.map_agreement``."""
-    ga, gb = _pair(a, b)
-    t = check_threshold(threshold)
-    positive, negative, only_a, only_b = stack_loops.pair_counts(_flat(ga), _flat(gb), t)[:4]
-    n = positive + negative
-    with np.errstate(divide="ignore", invalid="ignore"):
-        agreement = np.where(n > 0, positive / np.maximum(n, 1), np.nan)
-    return Agreements(positive, negative, agreement, only_a, only_b)
+    return both_agreements_many(a, b, threshold)[0]
 
 
 @dataclass(frozen=True)
@@ -169,12 +164,22 @@ class OccupiedAgreements:
 
 def occupied_agreement_many(a, b, threshold: float = 0.5) -> OccupiedAgreements:
     """Whole-grid agreement of ``a[k]`` with ``b[k]``; see ``agreement.occupied_agreement``."""
+    return both_agreements_many(a, b, threshold)[1]
+
+
+def both_agreements_many(a, b, threshold: float = 0.5) -> tuple[Agreements, OccupiedAgreements]:
+    """:func:`map_agreement_many` and :func:`occupied_agreement_many` of ``a`` and ``b`` from one
+    pass over the pair (both count the same cells)."""
     ga, gb = _pair(a, b)
     t = check_threshold(threshold)
+    positive, negative, only_a, only_b, both, differ = stack_loops.pair_counts(_flat(ga), _flat(gb), t)
+    n = positive + negative
     cells = ga.shape[1] * ga.shape[2]
-    both, differ = stack_loops.pair_counts(_flat(ga), _flat(gb), t)[4:]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        agreement = np.where(n > 0, positive / np.maximum(n, 1), np.nan)
     agreement_all = (cells - differ) / cells if cells else np.full(ga.shape[0], np.nan)
-    return OccupiedAgreements(np.asarray(agreement_all, dtype=np.float64), both, differ)
+    return (Agreements(positive, negative, agreement, only_a, only_b),
+            OccupiedAgreements(np.asarray(agreement_all, dtype=np.float64), both, differ))
 
 
 def mean_entropy_many(maps) -> np.ndarray:
@@ -278,8 +283,9 @@ def vsdns_pair_many(count, total, total_sq, n_readings, shift: float = UNKNOWN) 
 
 
 def _vsdns_pair(count, total, total_sq, n_readings, shift, literal: bool) -> tuple[np.ndarray, np.ndarray]:
-    n, s, s2 = (as_float_array(a, name) for a, name in ((count, "count"), (total, "total"), (total_sq, "total_sq")))
-    if not (n.shape == s.shape == s2.shape) or stack_loops.moments_fault(*map(np.ascontiguousarray, (n, s, s2))):
+    n, s, s2 = (np.asarray(as_float_array(a, name), order="C")  # 0-d stays 0-d
+                for a, name in ((count, "count"), (total, "total"), (total_sq, "total_sq")))
+    if not (n.shape == s.shape == s2.shape) or stack_loops.moments_fault(n, s, s2):
         sigma_from_moments(count, total, total_sq)  # raises, saying what is wrong
     h = _check_shift(shift)
     big_n = check_int(n_readings, "n_readings", 0) if literal else 0
@@ -288,7 +294,7 @@ def _vsdns_pair(count, total, total_sq, n_readings, shift, literal: bool) -> tup
     if n.ndim == 0:
         raise MetricInputError(f"count, total and total_sq must be (maps, cells) accumulators, got shape {n.shape}")
     rows = (n.shape[0], int(np.prod(n.shape[1:])))
-    values, bad = stack_loops.vsdns_pair(*(np.ascontiguousarray(a).reshape(rows) for a in (n, s, s2)), big_n, h,
+    values, bad = stack_loops.vsdns_pair(n.reshape(rows), s.reshape(rows), s2.reshape(rows), big_n, h,
                                          MOMENT_RTOL * _moment_eps(total, total_sq))
     if bad >= 0:
         sigma_from_moments(count, total, total_sq)  # raises, naming the cell
@@ -301,8 +307,7 @@ def warm_up() -> None:
     maps = np.full((1, 3, 3), 0.5)
     truth = np.zeros((3, 3), dtype=bool)
     derivative_noise_many(maps)
-    map_agreement_many(maps, maps)
-    occupied_agreement_many(maps, maps)
+    both_agreements_many(maps, maps)
     mean_entropy_many(maps)
     map_score_many(maps, truth, ~truth)
     vsdns_pair_many(np.zeros((1, 9), dtype=np.int64), np.zeros((1, 9)), np.zeros((1, 9)), 1)

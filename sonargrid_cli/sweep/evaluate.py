@@ -306,8 +306,7 @@ def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[d
     }
     if "b" in tables:
         post_b = build(tables["b"], models, 1, False).posteriors()
-        agree = batched.map_agreement_many(post_a, post_b, threshold)
-        occupied = batched.occupied_agreement_many(post_a, post_b, threshold)
+        agree, occupied = batched.both_agreements_many(post_a, post_b, threshold)
         columns.update(agree_positive=(int, agree.positive), agree_negative=(int, agree.negative),
                        agreement=(float, agree.agreement), agree_only_a=(int, agree.only_a),
                        agree_only_b=(int, agree.only_b), agreement_all=(float, occupied.agreement_all),

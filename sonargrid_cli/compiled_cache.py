@@ -7,7 +7,8 @@ sources are found by scanning the package for modules that import numba, so a ne
 model or fusion rule is covered without being listed here. A user's own
 ``NUMBA_CACHE_DIR`` is respected; an uncompiled run (``NUMBA_DISABLE_JIT=1``) leaves it alone.
 
-It also lets LLVM use 512-bit vectors on a CPU with AVX-512 (:func:`vector_features`).
+It also lets LLVM use 512-bit vectors on a CPU with AVX-512 (:func:`vector_features`), and
+never lets numba compile for features the CPU lacks (:func:`unsupported_features`).
 """
 
 from __future__ import annotations
@@ -62,23 +63,31 @@ def vector_features(host_features: str) -> str | None:
     return ",".join([f for f in features if f.lstrip("+-") != "prefer-256-bit"] + ["-prefer-256-bit"])
 
 
+def unsupported_features(requested: str, host_features: str) -> tuple[str, ...]:
+    """The features ``requested`` turns on (``+x``) that the host turns off (``-x``): code
+    compiled with them dies of an illegal instruction (SIGILL) on this CPU.
+
+    LLVM lists every feature it knows for the host, each as ``+`` or ``-``, so a feature the
+    host's list does not name is left to LLVM (it may be a name of another LLVM version).
+    """
+    lacking = {f[1:] for f in host_features.split(",") if f.startswith("-")}
+    return tuple(f for f in requested.split(",") if f.startswith("+") and f[1:] in lacking)
+
+
 def configure() -> None:
     """Point numba's cache at :func:`cache_dir` unless the user chose a directory, and compile
     for the host's full vector width (:func:`vector_features`) unless the user chose the CPU.
 
-    With ``NUMBA_DISABLE_JIT=1`` nothing is compiled, so no directory is made.
+    Features asked for in ``NUMBA_CPU_FEATURES`` that the host lacks (a variable carried over
+    from another machine or process) are replaced by the host's own, with a warning: numba
+    would otherwise compile code this CPU cannot run. With ``NUMBA_DISABLE_JIT=1`` nothing is
+    compiled, so no directory is made.
     """
     import numba
 
     if numba.config.DISABLE_JIT:
         return
-    if not (os.environ.get("NUMBA_CPU_NAME") or os.environ.get("NUMBA_CPU_FEATURES")):
-        from numba.core.codegen import get_host_cpu_features
-
-        features = vector_features(get_host_cpu_features())
-        if features is not None:
-            numba.config.CPU_FEATURES = features
-            os.environ["NUMBA_CPU_FEATURES"] = features  # worker processes inherit it
+    _choose_features(numba)
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     directory = cache_dir()
@@ -88,6 +97,30 @@ def configure() -> None:
         return
     numba.config.CACHE_DIR = str(directory)
     os.environ["NUMBA_CACHE_DIR"] = str(directory)  # worker processes inherit it
+
+
+def _choose_features(numba) -> None:
+    """Set numba's CPU features for this host (see :func:`configure`); worker processes inherit them."""
+    if os.environ.get("NUMBA_CPU_NAME"):
+        return  # the user chose a CPU by name: numba compiles for it (a cross-compilation)
+    from numba.core.codegen import get_host_cpu_features
+
+    host = get_host_cpu_features()
+    chosen = os.environ.get("NUMBA_CPU_FEATURES")
+    if chosen:
+        lacking = unsupported_features(chosen, host)
+        if not lacking:
+            return
+        import warnings
+
+        warnings.warn(f"NUMBA_CPU_FEATURES asks for {', '.join(lacking)}, which this CPU lacks: compiling "
+                      "for this CPU's own features instead", RuntimeWarning, stacklevel=3)
+    features = vector_features(host)
+    numba.config.CPU_FEATURES = features  # None: numba asks the host itself
+    if features is None:
+        os.environ.pop("NUMBA_CPU_FEATURES", None)
+    else:
+        os.environ["NUMBA_CPU_FEATURES"] = features
 
 
 def _marker(name: str) -> Path | None:

@@ -82,16 +82,69 @@ def test_the_features_are_lifted_unless_the_user_chose_them(tmp_path, monkeypatc
     if numba.config.DISABLE_JIT:
         pytest.skip("uncompiled: nothing is compiled, so configure() leaves the CPU alone")
 
-    monkeypatch.setattr(numba.core.codegen, "get_host_cpu_features", lambda: "+avx2,+avx512f")  # any host
+    monkeypatch.setattr(numba.core.codegen, "get_host_cpu_features", lambda: "+avx2,+avx512f")  # a faked host
     monkeypatch.setattr(numba.config, "CPU_FEATURES", users)
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    if users is None:
-        monkeypatch.delenv("NUMBA_CPU_FEATURES", raising=False)
-    else:
-        monkeypatch.setenv("NUMBA_CPU_FEATURES", users)
+    _isolate_environment(monkeypatch, tmp_path, users)
     compiled_cache.configure()
     expected = "+avx2,+avx512f,-prefer-256-bit" if users is None else users
     assert numba.config.CPU_FEATURES == expected and os.environ["NUMBA_CPU_FEATURES"] == expected
+
+
+def _isolate_environment(monkeypatch, tmp_path, features):
+    """A copy of the environment for configure() to write into: what it writes about a faked host
+    must not reach later tests' worker processes (they would compile for a CPU this is not)."""
+    monkeypatch.setattr(os, "environ", os.environ.copy())
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    monkeypatch.delenv("NUMBA_CPU_NAME", raising=False)
+    if features is None:
+        monkeypatch.delenv("NUMBA_CPU_FEATURES", raising=False)
+    else:
+        monkeypatch.setenv("NUMBA_CPU_FEATURES", features)
+
+
+def test_a_faked_host_leaves_the_real_environment_as_it_was(tmp_path, monkeypatch):
+    import numba
+    import numba.core.codegen
+
+    if numba.config.DISABLE_JIT:
+        pytest.skip("uncompiled: configure() leaves the CPU alone")
+    before = os.environ.get("NUMBA_CPU_FEATURES")
+    with monkeypatch.context() as patch:
+        patch.setattr(numba.core.codegen, "get_host_cpu_features", lambda: "+avx2,+avx512f")
+        patch.setattr(numba.config, "CPU_FEATURES", None)
+        _isolate_environment(patch, tmp_path, None)
+        compiled_cache.configure()
+        assert os.environ["NUMBA_CPU_FEATURES"].startswith("+avx2,+avx512f")
+    assert os.environ.get("NUMBA_CPU_FEATURES") == before
+
+
+def test_unsupported_features_are_those_the_host_turns_off():
+    host = "+sse2,+avx2,-avx512f,-avx512bw,+fma"
+    assert compiled_cache.unsupported_features("+avx2,+avx512f,-prefer-256-bit", host) == ("+avx512f",)
+    assert compiled_cache.unsupported_features("+avx2,-avx512f", host) == ()  # turning one off is always safe
+    assert compiled_cache.unsupported_features("+sse4.2", host) == ()  # not named by the host: LLVM's call
+    assert compiled_cache.unsupported_features("+avx512bw,+avx512f", host) == ("+avx512bw", "+avx512f")
+
+
+@pytest.mark.parametrize("host", ["+avx2,-avx512f,+fma", "+avx2,+avx512f"])
+def test_features_the_host_lacks_are_never_asked_for(tmp_path, monkeypatch, host):
+    """A NUMBA_CPU_FEATURES naming AVX-512 (carried over from another machine, or leaked by a test)
+    on a host without it is replaced by the host's own features, with a warning."""
+    import numba
+    import numba.core.codegen
+
+    if numba.config.DISABLE_JIT:
+        pytest.skip("uncompiled: configure() leaves the CPU alone")
+    monkeypatch.setattr(numba.core.codegen, "get_host_cpu_features", lambda: host)
+    monkeypatch.setattr(numba.config, "CPU_FEATURES", "+avx2,+avx512f,-prefer-256-bit")
+    _isolate_environment(monkeypatch, tmp_path, "+avx2,+avx512f,-prefer-256-bit")
+    if "-avx512f" in host:
+        with pytest.warns(RuntimeWarning, match=r"\+avx512f, which this CPU lacks"):
+            compiled_cache.configure()
+        assert numba.config.CPU_FEATURES is None and "NUMBA_CPU_FEATURES" not in os.environ
+    else:  # the host has it: the user's choice stands
+        compiled_cache.configure()
+        assert numba.config.CPU_FEATURES == "+avx2,+avx512f,-prefer-256-bit"
 
 
 def test_warm_marks_are_per_name_in_the_cache_directory(tmp_path, monkeypatch):

@@ -101,9 +101,16 @@ def test_no_cancellation_below_zero():
 
 def test_shift_is_honoured():
     values, cells = [0.9, 0.7, 0.3], [0, 0, 1]
+    # by hand, N = 4 layers: cell 0 holds [0.9, 0.7, 0, 0] (mean 0.4, squared deviations 0.66),
+    # cell 1 [0.3, 0, 0, 0] (mean 0.075, squared deviations 0.0675); divisor N - 1 = 3
+    expected = np.sqrt([0.66 / 3, 0.0675 / 3])
     plain = literal_sigma_from_moments(*cell_moments(values, cells), n_readings=4)
     shifted = literal_sigma_from_moments(*cell_moments(values, cells, shift=0.0), n_readings=4, shift=0.0)
-    np.testing.assert_allclose(plain, shifted, rtol=1e-12)
+    np.testing.assert_allclose(plain, expected, rtol=1e-12)
+    np.testing.assert_allclose(shifted, expected, rtol=1e-12)
+    # the zeros do not move with the shift: accumulators of one shift read with another are wrong
+    misread = literal_sigma_from_moments(*cell_moments(values, cells, shift=0.0), n_readings=4)
+    assert not np.allclose(misread, expected)
 
 
 def test_bad_inputs():

@@ -129,12 +129,17 @@ def test_free_readings_give_empty_only():
     assert FIG6.p_occupied(50.0, 0.0, 50.0, free=True) == 0.5
 
 
-@pytest.mark.parametrize("kw", [
-    {"p3": 0}, {"p3": -1}, {"p5": 0}, {"p5": 181}, {"p1": 0.0}, {"p1": 0.6}, {"p4": 1.0},
-    {"p4": 0.5}, {"p2": 0.5}, {"p2": 0.4, "p4": 0.8}, {"p1": float("nan")},
+@pytest.mark.parametrize("kw, reason", [
+    ({"p3": 0}, "p3 must be > 0"), ({"p3": -1}, "p3 must be > 0"), ({"p5": 0}, "p5 must lie in"),
+    ({"p5": 181}, "p5 must lie in"), ({"p1": 0.0}, "p1 must lie in"), ({"p1": 0.6}, "p1 must lie in"),
+    ({"p4": 1.0}, "p4 must lie in"), ({"p4": 0.5}, "p4 must lie in"), ({"p2": 0.5}, "p2 must lie in"),
+    ({"p2": -0.1}, "p2 must lie in"), ({"p2": 0.4, "p4": 0.8}, "p4 must be at least 0.5 [+] p2"),
+    ({"p2": 0.3, "p1": 0.3}, "p1 must not exceed 0.5 - p2"), ({"p1": float("nan")}, "p1 must be a finite"),
 ])
-def test_proposed_rejects_bad_parameters(kw):
-    with pytest.raises(ParameterError):
+def test_proposed_rejects_bad_parameters(kw, reason):
+    # each case names the check that must refuse it: with that check removed, another one may
+    # still refuse the set, but not with this reason
+    with pytest.raises(ParameterError, match=reason):
         ParameterizedModel(**kw)
 
 

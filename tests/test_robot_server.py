@@ -52,6 +52,20 @@ def test_out_of_order_packets_before_sync_are_ignored(first):
     assert robot.state == "open"
 
 
+def test_a_frame_paused_for_more_than_100_ms_is_given_up():
+    # the receiver's gap limit (arcos.md, "Framing"): bytes dripped 0.7 s apart never make a packet
+    robot = VirtualAmigo(load_robot("amigo-sh"))
+    sync0 = arcos.sync0()
+    for k, byte in enumerate(sync0 * 3):
+        assert robot.data_received(bytes([byte]), 0.7 * k) == []
+    assert robot.last_packet_t == 0.0
+    # the same bytes within 100 ms of each other are a SYNC0, answered
+    out = []
+    for k, byte in enumerate(sync0):
+        out += robot.data_received(bytes([byte]), 20.0 + 0.05 * k)
+    assert [p.data for p in out] == [sync0] and robot.last_packet_t == pytest.approx(20.25)
+
+
 def test_no_sips_before_open_then_one_every_100_ms():
     robot = VirtualAmigo(load_robot("amigo-sh"))
     assert robot.advance(1.0) == []

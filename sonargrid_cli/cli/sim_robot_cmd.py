@@ -48,6 +48,9 @@ def sim_robot(world, robot, use_pty, tcp, start, faults, seed, truth, command_lo
     `simulate` one transducer at a time. Stock clients (ARIA over TCP, soar
     over the pty) and `sonargrid record` can connect to it.
 
+    Over TCP it serves one client at a time; others wait their turn. A client
+    that sends no valid packet for 4 s, or stops reading, is dropped.
+
     \b
     Examples:
       sonargrid sim-robot --tcp 127.0.0.1:8101

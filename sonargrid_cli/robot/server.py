@@ -19,6 +19,8 @@ What it does, as an AmigoBot does (``/work/shared/spec/arcos.md``):
 - the sonar is on from OPEN, as MobileSim does, because ARIA assumes so and never
   sends SONAR 1 at connect; SONAR 0 and SONAR 1 turn it off and on;
 - a 2 s watchdog: no packet from the client for 2 s stops the motion;
+- a frame whose bytes pause for more than 100 ms is given up (ARIA's gap limit), so a
+  client dripping bytes never completes a packet;
 - CLOSE (or the connection going away) stops the robot and goes back to waiting.
 
 The sonar fires one transducer at a time, every ``sonar_cycle_ms``, starting at #0,
@@ -37,11 +39,13 @@ from ..arcos import Command, CommandPacket, ConfigPacket, PacketReceiver, Sip, S
 from ..logs.robots import RobotProfile
 from .kinematics import Kinematics, MotionLimits
 
-__all__ = ["SentReading", "Outgoing", "VirtualAmigo", "WAITING", "OPEN", "SIP_PERIOD_S", "WATCHDOG_S"]
+__all__ = ["SentReading", "Outgoing", "VirtualAmigo", "WAITING", "OPEN", "SIP_PERIOD_S", "WATCHDOG_S", "GAP_S"]
 
 WAITING, OPEN = "waiting", "open"
 SIP_PERIOD_S = 0.1
 WATCHDOG_S = 2.0
+#: A pause this long within a frame abandons it (the receiver's 100 ms gap limit).
+GAP_S = 0.1
 STEP_S = 0.01
 HEADING_UNITS = 4096
 
@@ -131,6 +135,7 @@ class VirtualAmigo:
         self.diff_conv = robot.conversion("diff")
         self.angle_conv = robot.angle_conv_factor  # encode as ARIA (and record) will decode
         self.receiver = PacketReceiver()
+        self._last_rx: float | None = None
         self.t = 0.0
         self.state = WAITING
         self.sync_step = 0
@@ -155,20 +160,29 @@ class VirtualAmigo:
         self.advance(now)
         self._to_waiting()
         self.receiver.reset()
+        self._last_rx = None
 
     def connection_lost(self, now: float) -> None:
         """The client went away: as CLOSE."""
         self.advance(now)
         self._to_waiting()
         self.receiver.reset()
+        self._last_rx = None
 
     def data_received(self, data: bytes, now: float) -> list[Outgoing]:
         """Bytes from the client at robot time ``now``: the packets sent in reply.
 
-        Time is advanced to ``now`` first, so SIPs that fell due come first.
+        Time is advanced to ``now`` first, so SIPs that fell due come first. Bytes that
+        arrive more than :data:`GAP_S` after the previous ones do not complete a frame
+        begun before the pause.
         """
         out = self.advance(now)
-        for packet in self.receiver.data_received(data):
+        packets = []
+        if self._last_rx is not None and now - self._last_rx > GAP_S and self.receiver.pending:
+            packets.extend(self.receiver.flush())
+        self._last_rx = now
+        packets.extend(self.receiver.data_received(data))
+        for packet in packets:
             try:
                 cmd = arcos.decode_command(packet)
             except arcos.ArcosError:

@@ -4,6 +4,12 @@ The loop (:func:`serve`) owns all I/O: it waits on the endpoint, feeds what arri
 to the :class:`~.server.VirtualAmigo`, lets robot time follow the clock, passes each
 outgoing packet through the :class:`~.faults.FaultInjector` and reports every packet
 that went out intact (for the truth log).
+
+One bad TCP client never holds the robot: a client that has sent no valid packet for
+:data:`CLIENT_IDLE_S` (silent, dripping bytes slower than the 100 ms gap limit, or gone
+quiet after OPEN) is hung up on, and a send the client's buffers cannot take drops the
+client at once (sends never wait). Clients that connect meanwhile wait in the listen
+queue and are served in turn.
 """
 
 from __future__ import annotations
@@ -18,7 +24,14 @@ import tty
 from ..errors import SonargridError
 from .faults import INTACT, FaultInjector
 
-__all__ = ["PtyEndpoint", "TcpEndpoint", "serve", "parse_hostport"]
+__all__ = ["PtyEndpoint", "TcpEndpoint", "serve", "parse_hostport", "CLIENT_IDLE_S", "LISTEN_BACKLOG"]
+
+#: A TCP client that sends no valid packet for this long is hung up on, so the next one
+#: can be served. ARIA pulses every 0.5 s, record every 0.5 s and soar every 1 s; the
+#: robot's own watchdog stops the motion after 2 s.
+CLIENT_IDLE_S = 4.0
+#: Clients that may wait in the listen queue while another one is served.
+LISTEN_BACKLOG = 8
 
 
 def parse_hostport(text: str, default_port: int = 8101) -> tuple[str, int]:
@@ -97,10 +110,19 @@ class PtyEndpoint:
 class TcpEndpoint:
     """A TCP listener that serves one client at a time, as MobileSim does.
 
+    While a client is served, the next ones wait in the listen queue (up to
+    :data:`LISTEN_BACKLOG`) and are accepted, in order, when it leaves or is dropped.
+    Sends never block: a client whose buffers are full (it stopped reading) is dropped.
+
     Parameters
     ----------
     host, port : str, int
         Where to listen; port 0 picks a free port (see :attr:`address`).
+
+    Attributes
+    ----------
+    drop_reason : str or None
+        Why the last client was dropped by the endpoint itself (None: it left).
     """
 
     kind = "tcp"
@@ -111,6 +133,7 @@ class TcpEndpoint:
         self.client: socket.socket | None = None
         self._events: list[str] = []
         self._paused_until = None
+        self.drop_reason: str | None = None
         self._listen(port)
         self.port = self.listener.getsockname()[1]
 
@@ -122,7 +145,7 @@ class TcpEndpoint:
         except OSError as exc:
             s.close()
             raise SonargridError(f"cannot listen on {self.host}:{port}: {exc.strerror}") from None
-        s.listen(1)
+        s.listen(LISTEN_BACKLOG)
         s.setblocking(False)
         self.listener = s
 
@@ -131,7 +154,8 @@ class TcpEndpoint:
         return f"{self.host}:{self.port}"
 
     def wait(self, timeout: float) -> None:
-        fds = [s for s in (self.listener, self.client) if s is not None]
+        # the listener only while no client is served: a waiting client would wake the loop at once
+        fds = [self.client] if self.client is not None else [s for s in (self.listener,) if s is not None]
         if fds:
             select.select(fds, [], [], max(0.0, timeout))
         else:
@@ -144,22 +168,15 @@ class TcpEndpoint:
         if self._paused_until is not None and time.monotonic() >= self._paused_until:
             self._paused_until = None
             self._listen(self.port)
-        if self.listener is not None:
+        if self.listener is not None and self.client is None:
             try:
                 conn, _ = self.listener.accept()
             except (BlockingIOError, OSError):
                 conn = None
             if conn is not None:
-                if self.client is not None and not self._client_alive():
-                    self._drop()
-                    self._events.append("connected")
-                    self.client = self._setup(conn)
-                    return "disconnected"
-                if self.client is not None:
-                    conn.close()  # one client at a time
-                else:
-                    self.client = self._setup(conn)
-                    return "connected"
+                self.client = self._setup(conn)
+                self.drop_reason = None
+                return "connected"
         return None
 
     @staticmethod
@@ -195,12 +212,17 @@ class TcpEndpoint:
         if self.client is None:
             return False
         try:
-            self.client.sendall(data)
-            return True
+            sent = self.client.send(data)
+        except BlockingIOError:
+            sent = 0
         except OSError:
             self._drop()
             self._events.append("disconnected")
             return False
+        if sent < len(data):  # its buffers are full: it stopped reading; never wait for it
+            self.hang_up(f"it stopped reading ({len(data) - sent} bytes would not go out)")
+            return False
+        return True
 
     def _drop(self) -> None:
         if self.client is not None:
@@ -210,10 +232,11 @@ class TcpEndpoint:
                 pass
             self.client = None
 
-    def hang_up(self) -> None:
-        """Close the client's connection (the disconnect fault)."""
+    def hang_up(self, reason: str | None = None) -> None:
+        """Close the client's connection (the disconnect fault, or ``reason`` for dropping it)."""
         if self.client is not None:
             self._drop()
+            self.drop_reason = reason
             self._events.append("disconnected")
 
     def pause(self, seconds: float) -> None:
@@ -248,6 +271,7 @@ def serve(robot, endpoint, injector: FaultInjector, *, on_sent=None, should_stop
         Stop after this much robot time.
     """
     t0 = clock()
+    connected_at = 0.0
     opens = robot.opens
     state = robot.state
     silent = False
@@ -262,10 +286,12 @@ def serve(robot, endpoint, injector: FaultInjector, *, on_sent=None, should_stop
         while event is not None:
             if event == "connected":
                 robot.connection_made(now)
+                connected_at = now
                 tell("client connected")
             else:
                 robot.connection_lost(now)
-                tell("client disconnected")
+                reason = getattr(endpoint, "drop_reason", None)
+                tell(f"client dropped: {reason}" if reason else "client disconnected")
             event = endpoint.poll_connection()
         out = robot.advance(now)
         data = endpoint.read()
@@ -282,6 +308,9 @@ def serve(robot, endpoint, injector: FaultInjector, *, on_sent=None, should_stop
             tell("fault: link back")
         if data:
             out.extend(robot.data_received(data, now))
+        if (endpoint.kind == "tcp" and endpoint.client is not None
+                and now - max(connected_at, robot.last_packet_t) > CLIENT_IDLE_S):
+            endpoint.hang_up(f"no valid packet for {CLIENT_IDLE_S:g} s")
         if robot.opens != opens:
             opens = robot.opens
             injector.link_opened(now)

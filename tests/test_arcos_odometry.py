@@ -15,7 +15,7 @@ from sonargrid_cli.arcos.odometry import unwrap_heading_delta, unwrap_xy_delta
 from sonargrid_cli.errors import InputError, SonargridError
 from sonargrid_cli.logs.robots import load_robot
 
-DEG_PER_UNIT = math.degrees(0.001534)
+DEG_PER_UNIT = 360 / 4096  # the firmware's heading unit (arcos.md, "Headings")
 
 
 def test_unwrap_xy_rule():
@@ -108,8 +108,40 @@ def test_heading_stays_in_minus_180_180():
         th = (th + 200) % 4096
         pose = odo.update(0, 0, th)
         assert -180.0 < pose.th_deg <= 180.0
-    # 8000 units = 1.953 turns
-    assert pose.th_deg == pytest.approx(math.degrees(0.001534 * 8000) - 720.0)
+    # 8000 units = 8000 / 4096 turns = 703.125 deg, shown as 703.125 - 720
+    assert pose.th_deg == pytest.approx(703.125 - 720.0)
+
+
+def test_4096_units_are_exactly_one_turn():
+    assert arcos.TRUE_ANGLE_CONV * 4096 == 2 * math.pi
+    assert arcos.angle_conv_for("true") == arcos.TRUE_ANGLE_CONV
+    assert arcos.angle_conv_for("aria", load_robot("amigo-sh")) == 0.00153
+    odo = OdometryIntegrator(1.0)
+    odo.update(0, 0, 0)
+    for k in range(1, 9):  # a full turn in steps of 512 units (45 deg)
+        pose = odo.update(0, 0, (512 * k) % 4096)
+    assert pose.th_deg == 0.0 and odo.encoder_pose.th_deg == 0.0
+    odo.update(0, 0, 1)
+    assert odo.pose.th_deg == pytest.approx(360 / 4096)
+    with pytest.raises(SonargridError, match="true, aria"):
+        arcos.angle_conv_for("degrees")
+
+
+@pytest.mark.parametrize("last, new, delta", [
+    (2040, -2040, 16),       # +179.3 to -179.3 deg: 16 units forward across +180
+    (-2040, 2040, -16),      # the same backwards
+    (4090, 6, 12),           # across 0 in unsigned units
+    (0, 2047, 2047),         # just short of half a turn stays as it is
+    (0, 2048, -2048),        # half a turn is read as -2048 ([-2048, 2048))
+    (-1024, 1024, -2048),
+    (100, 100, 0),
+])
+def test_heading_deltas_wrap_across_plus_minus_180(last, new, delta):
+    assert unwrap_heading_delta(new - last) == delta
+    odo = OdometryIntegrator(1.0)
+    odo.update(0, 0, last)
+    assert odo.update(0, 0, new).th_deg == pytest.approx(math.remainder(delta * 360 / 4096, 360)
+                                                         if delta != -2048 else 180.0)
 
 
 def test_deltas_are_not_rotated_by_the_current_heading():
@@ -136,12 +168,14 @@ def test_pose_is_relative_to_the_first_sip_heading():
     assert odo.encoder_pose.th_deg == pytest.approx(90.0)
 
 
-# DistConvFactor and AngleConvFactor as ARIA's params/amigo.p, amigo-sh.p and p3dx.p give them
+# DistConvFactor and AngleConvFactor as ARIA's params/amigo.p, amigo-sh.p and p3dx.p give them;
+# headings are true (2 pi / 4096) unless read as ARIA does (its parameter files' 0.00153)
 @pytest.mark.parametrize("name, factor", [("amigo", 0.5083), ("amigo-sh", 1.0), ("p3dx", 0.485)])
 def test_profile_factors_follow_arias_parameter_files(name, factor):
     odo = OdometryIntegrator.for_robot(name)
     assert odo.dist_conv == factor
-    assert odo.angle_conv == 0.00153
+    assert odo.angle_conv == 2 * math.pi / 4096
+    assert OdometryIntegrator.for_robot(name, "aria").angle_conv == 0.00153
     odo.update(0, 0, 0)
     pose = odo.update(1000, -200 & 0x7FFF, 0)
     assert pose.x_mm == pytest.approx(1000 * factor)
@@ -206,14 +240,18 @@ def _profile(tmp_path, extra: str) -> Path:
     return path
 
 
-def test_a_profile_overrides_the_angle_factor_and_the_decoder_uses_it(tmp_path):
-    odo = OdometryIntegrator.for_robot(_profile(tmp_path, "angle_conv_factor: 0.002\n"))
+def test_a_profiles_angle_factor_is_how_aria_reads_and_true_headings_ignore_it(tmp_path):
+    path = _profile(tmp_path, "angle_conv_factor: 0.002\n")
+    odo = OdometryIntegrator.for_robot(path, "aria")
     odo.update(0, 0, 0)
     assert odo.update(0, 0, 500).th_deg == pytest.approx(math.degrees(1.0))  # 500 x 0.002 rad
+    odo = OdometryIntegrator.for_robot(path)
+    odo.update(0, 0, 0)
+    assert odo.update(0, 0, 512).th_deg == pytest.approx(45.0)  # an eighth of 4096 units
 
 
 def test_a_profile_without_a_factor_gets_arias_built_in_default(tmp_path):
-    assert OdometryIntegrator.for_robot(_profile(tmp_path, "")).angle_conv == 0.001534
+    assert OdometryIntegrator.for_robot(_profile(tmp_path, ""), "aria").angle_conv == 0.001534
 
 
 @pytest.mark.parametrize("extra, words", [

@@ -31,7 +31,7 @@ from sonargrid_cli.record.session import backoff_s
 
 from .conftest import one_line_error, run_cli
 
-HEADING_DEG = math.degrees(load_robot("amigo-sh").angle_conv_factor)  # the decoder uses the profile's factor
+HEADING_DEG = 360 / 4096  # the decoder reads true headings: 4096 units per turn (arcos.md, "Headings")
 
 
 # ---------------------------------------------------------------- the loopback peer

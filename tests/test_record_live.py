@@ -34,7 +34,7 @@ pytestmark = pytest.mark.realtime
 
 WORLD = CONFIGS_DIR / "worlds" / "paper-room.yaml"
 XY_TOL_MM = 0.5 + 1e-6  # amigo-sh: 1 mm per position unit, rounded
-TH_TOL_DEG = 180 / 4096 + 0.005  # half a heading unit, plus ARIA's 0.001534 vs 2 pi / 4096
+TH_TOL_DEG = 180 / 4096 + 1e-4  # half a heading unit (both decode 2 pi / 4096), plus the logs' 4-decimal rounding
 
 DRIVE_YAML = """\
 name: test-turns

@@ -12,9 +12,10 @@ from click.testing import CliRunner
 from sonargrid_cli import arcos
 from sonargrid_cli.cli import main
 from sonargrid_cli.errors import SonargridError
+from sonargrid_cli.logs import read_log
 from sonargrid_cli.record import Handshake, LogDecoder, PortError, ScriptedDriver, open_port, read_raw
 from sonargrid_cli.record.decoder import ProtocolError, profile_for_subclass
-from sonargrid_cli.record.replay import RawWriter
+from sonargrid_cli.record.replay import RawWriter, log_header
 from sonargrid_cli.robot import PtyEndpoint
 from sonargrid_cli.sim.drive import drive_from_dict
 
@@ -72,8 +73,27 @@ def test_subclass_picks_the_distance_factor(subclass, factor):
     assert [r[4] for r in got.rows] == [0, 1, 2] and [r[5] for r in got.rows] == [1000, 1001, 1002]
     assert got.rows[1][1] == pytest.approx(200 * factor)
     assert got.rows[2][1] == pytest.approx(-101 * factor, abs=1e-3)  # 15-bit wrap: 100 -> 32767
-    assert got.rows[2][3] == pytest.approx(math.degrees(1024 * 0.00153), abs=1e-3)  # ARIA params/amigo*.p AngleConvFactor
+    assert got.rows[2][3] == pytest.approx(90.0, abs=1e-9)  # 1024 units: a quarter of the robot's 4096 per turn
     assert dec.receiver.junk_bytes == 5
+
+
+@pytest.mark.parametrize("units, th_deg, per_turn", [
+    ("true", 90.0, 360.0),  # 1024 of the robot's 4096 units per turn
+    ("aria", math.degrees(1024 * 0.00153), math.degrees(4096 * 0.00153)),  # ARIA's params/amigo-sh.p: 89.77, 359.06
+])
+def test_heading_units_true_by_default_aria_on_request_and_said_in_the_header(units, th_deg, per_turn):
+    dec = LogDecoder(heading_units=units)
+    got = dec.feed(_stream("amigo-sh", [(0, 0, 0), (0, 0, 1024)]), 1.0)
+    assert got.rows[1][3] == pytest.approx(th_deg, abs=1e-4)
+    header = log_header(dec, "record")
+    assert header["heading_units"] == units
+    assert math.degrees(header["angle_conv_factor"] * 4096) == pytest.approx(per_turn)
+    assert ("ARIA" in header["headings"]) == (units == "aria")
+
+
+def test_unknown_heading_units_are_refused():
+    with pytest.raises(SonargridError, match="true, aria"):
+        LogDecoder(heading_units="radians")
 
 
 def test_sips_before_the_sync2_reply_make_no_rows_and_bad_packets_are_counted():
@@ -142,6 +162,37 @@ def test_raw_capture_round_trip_and_errors(tmp_path):
         read_raw(bad)
     result = CliRunner().invoke(main, ["record", "--replay", str(path), "--out", str(tmp_path / "o.sonarlog")])
     assert result.exit_code == 1 and "no SYNC2 reply" in result.stderr
+
+
+def _spin_capture(path):
+    """A capture of an amigo-sh turning 2048 units (half a turn) in steps of 256 units."""
+    w = RawWriter(path, "loop://")
+    w.event(0.0, "session", "0")
+    w.event(0.0, "open", "loop://")
+    w.event(0.05, "rx", _stream("amigo-sh", [(0, 0, (256 * k) % 4096) for k in range(9)]))
+    w.close()
+
+
+def test_replay_heading_units_and_append_keeps_the_logs_own(tmp_path):
+    raw, out = tmp_path / "spin.raw", tmp_path / "spin.sonarlog"
+    _spin_capture(raw)
+    assert CliRunner().invoke(main, ["record", "--replay", str(raw), "--out", str(out)]).exit_code == 0
+    log = read_log(out)
+    assert log.header["heading_units"] == "true" and log.frame["th_deg"].iloc[-1] == pytest.approx(180.0)
+    aria = tmp_path / "aria.sonarlog"
+    result = CliRunner().invoke(main, ["record", "--replay", str(raw), "--out", str(aria), "--heading-units", "aria"])
+    assert result.exit_code == 0, result.output
+    # ARIA's 0.00153: 2048 units are 179.53 deg, not half a turn
+    assert read_log(aria).frame["th_deg"].iloc[-1] == pytest.approx(math.degrees(2048 * 0.00153), abs=1e-4)
+    # --append onto a log of true headings: aria ones are refused in one line, the log untouched
+    before = out.read_bytes()
+    line = one_line_error(CliRunner().invoke(main, ["record", "--replay", str(raw), "--out", str(out), "--append",
+                                                    "--heading-units", "aria"]), str(out), "'true'", "'aria'")
+    assert "--append" in line and out.read_bytes() == before
+    # without the option, --append continues in the log's own units
+    assert CliRunner().invoke(main, ["record", "--replay", str(raw), "--out", str(aria), "--append"]).exit_code == 0
+    appended = read_log(aria)
+    assert appended.header["heading_units"] == "aria" and len(appended.frame) == 2 * len(log.frame)
 
 
 # ---------------------------------------------------------------- one-line errors

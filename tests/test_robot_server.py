@@ -121,8 +121,9 @@ def test_odometry_in_sip_units_wraps_at_15_bits_and_4096():
     robot.kin.odo_th_rad = math.radians(181.0)
     sip = sips(robot.advance(0.2))[-1]
     assert sip.x == 9 and sip.y == 0x8000 - 50
-    # ARIA's params/amigo.p: AngleConvFactor 0.00153; 3.15905 rad / 0.00153 = 2064.7 -> 2065 - 4096
-    assert sip.th == -2031
+    # the firmware's unit, 4096 per turn: 181 deg x 4096 / 360 = 2059.38 -> 2059 - 4096
+    # (ARIA's 0.00153 would give 3.15905 rad / 0.00153 = 2064.7 -> -2031)
+    assert sip.th == -2037
 
 
 def test_heading_command_turns_to_the_setpoint():
@@ -271,15 +272,23 @@ def test_move_needs_motors_and_vel_or_stop_ends_it():
     assert robot.kin.move_left_mm is None and robot.kin.v == 0
 
 
-def aria_heading_deg(robot, sip):
-    """ARIA's raw heading: AngleConvFactor x THPOS in degrees (ArRobot::processMotorPacket)."""
-    return math.degrees(robot.robot.angle_conv_factor * sip.th)
+def true_heading_deg(sip):
+    """The SIP's heading in the firmware's unit: 360 / 4096 deg per THPOS unit."""
+    return sip.th * 360 / 4096
 
 
-def test_head_reaches_the_heading_aria_asked_for_within_its_3_degrees():
+def aria_heading_deg(sip):
+    """ARIA's raw heading: AngleConvFactor (params/amigo-sh.p: 0.00153) x THPOS, in degrees."""
+    return math.degrees(0.00153 * sip.th)
+
+
+def test_head_reaches_the_heading_asked_for_and_aria_sees_it_within_its_3_degrees():
     robot, _ = opened()
     got = drive(robot, arcos.enable(1) + arcos.setrv(90) + arcos.head(90), 0.1, 4.0)
-    assert aria_heading_deg(robot, got[-1][1]) == pytest.approx(90, abs=0.05)
+    assert true_heading_deg(got[-1][1]) == pytest.approx(90, abs=0.05)
+    assert math.degrees(robot.kin.odo_th_rad) == pytest.approx(90, abs=0.05)
+    # ARIA reads it 0.26 % low: 90 x 0.00153 / (2 pi / 4096) = 89.77, within isHeadingDone's 3 deg
+    assert aria_heading_deg(got[-1][1]) == pytest.approx(89.77, abs=0.05)
     assert not got[-1][1].moving
 
 
@@ -287,25 +296,29 @@ def test_head_across_180_turns_the_short_way():
     robot, _ = opened()
     drive(robot, arcos.enable(1) + arcos.setrv(90) + arcos.head(170), 0.1, 4.0)
     got = drive(robot, arcos.head(-170), 4.0, 6.0)
-    # the short turn, not 340 degrees back: 4096 - 2 x 170 deg / 0.00153 rad units, so the
-    # odometric heading ends at 4096 x 0.00153 rad - 170 deg = 359.06 - 170 = 189.06 deg
-    assert math.degrees(robot.kin.odo_th_rad) == pytest.approx(189.06, abs=0.05)
-    assert aria_heading_deg(robot, got[-1][1]) == pytest.approx(-170, abs=0.2)
+    # the short turn, 20 degrees through 180, not 340 degrees back: the odometric heading
+    # (not wrapped) ends at 360 - 170 = 190 deg, the SIP's at -170
+    assert math.degrees(robot.kin.odo_th_rad) == pytest.approx(190.0, abs=0.05)
+    assert true_heading_deg(got[-1][1]) == pytest.approx(-170, abs=0.05)
 
 
 @pytest.mark.parametrize("name", ["amigo-sh", "amigo", "p3dx"])
-def test_sip_heading_decodes_with_the_profiles_factor_to_the_robots_odometry(name):
-    # sim-robot encodes with the profile's AngleConvFactor and record decodes with it:
-    # after a 150 degree turn they agree to half a heading unit (0.044 deg); a robot
-    # encoding 2 pi / 4096 would be 0.39 deg off for a client using ARIA's 0.00153
+def test_sip_heading_decodes_to_the_robots_true_odometry_whatever_the_profile(name):
+    # sim-robot encodes 4096 units per turn for every profile (arcos.md, "Headings") and a
+    # client decoding with 2 pi / 4096 gets the robot's odometry to half a unit (0.044 deg)
+    # after a 150 degree turn; ARIA's 0.00153 reads it 0.26 % low (0.39 deg at 150)
     robot, _ = opened(VirtualAmigo(load_robot(name)))
     got = drive(robot, arcos.enable(1) + arcos.setrv(60) + arcos.rvel(30), 0.1, 5.1)
     odo = arcos.OdometryIntegrator.for_robot(name)
+    aria = arcos.OdometryIntegrator.for_robot(name, "aria")
     for _, s, exact in got:
         odo.update_sip(s)
+        aria.update_sip(s)
         # the SIP's own frame, as the robot's odometry
-        assert odo.encoder_pose.th_deg == pytest.approx(exact[2], abs=math.degrees(0.00153) / 2 + 1e-9)
+        assert odo.encoder_pose.th_deg == pytest.approx(exact[2], abs=180 / 4096 + 1e-9)
     assert abs(exact[2]) > 100
+    assert aria.encoder_pose.th_deg == pytest.approx(exact[2] * 0.00153 / (2 * math.pi / 4096),
+                                                     abs=0.00153 * 180 / math.pi)
 
 
 # ---------------------------------------------------------------- sim-robot never overwrites a log unasked

@@ -3,10 +3,11 @@
 # MaxRVelocity 500); a P3-DX with SH firmware reports p3dx-sh (DistConvFactor 1.0).
 name: p3dx
 description: MobileRobots Pioneer 3-DX
-# AngleConvFactor, rad per SIP heading unit: what ARIA reads from params/p3dx.p
-# ("AngleConvFactor 0.00153"), so headings agree with ARIA and RosAria for this robot.
-# ARIA's built-in default 2 pi / 4096 = 0.001534 applies only to a robot without a
-# parameter file; set your own value here to override.
+# AngleConvFactor as ARIA reads it from params/p3dx.p ("AngleConvFactor 0.00153", a rounding
+# of 2 pi / 4096). The robot counts 4096 heading units per turn whatever this says, and
+# sim-robot encodes true headings so; record decodes with 2 pi / 4096 unless given
+# --heading-units aria, which uses this value to read headings as ARIA and RosAria do
+# (0.26 % low: 4096 units read as 359.06 deg). ../shared/spec/arcos.md, "Headings".
 angle_conv_factor: 0.00153
 conversions:
   distance: 0.485

@@ -9,6 +9,13 @@ odometric frame, so they are added without rotation. The pose a client sees is
 the encoder pose seen from the pose of the first SIP: ARIA sets an
 ``ArTransform`` that maps the first encoder pose to (0, 0, 0), which translates
 *and rotates* by the first heading.
+
+Heading units (``/work/shared/spec/arcos.md``, "Headings"): the firmware's unit is a
+4096th of a turn, :data:`TRUE_ANGLE_CONV` = 2 pi / 4096 rad, whatever a client's
+parameter file says. ARIA's params/amigo*.p and p3dx.p carry :data:`ARIA_PARAMS_ANGLE_CONV`
+= 0.00153, a rounding of it: ARIA reads every heading 0.26 % low (4096 units are
+359.06 deg). Integrators decode true headings by default; ``heading_units="aria"``
+(:meth:`OdometryIntegrator.for_robot`) reads them as ARIA does, to compare with ARIA logs.
 """
 
 from __future__ import annotations
@@ -22,19 +29,29 @@ from .errors import ParameterError
 
 __all__ = [
     "ANGLE_CONV_FACTOR",
+    "TRUE_ANGLE_CONV",
+    "ARIA_PARAMS_ANGLE_CONV",
     "HEADING_UNITS",
+    "HEADING_UNIT_CHOICES",
+    "angle_conv_for",
     "Pose",
     "unwrap_xy_delta",
     "unwrap_heading_delta",
     "OdometryIntegrator",
 ]
 
-#: ARIA's built-in AngleConvFactor (2 pi / 4096 rounded), rad per heading unit. A robot's
-#: parameter file overrides it (ARIA's params/amigo*.p and p3dx.p say 0.00153): use
-#: :meth:`OdometryIntegrator.for_robot` with the robot's profile.
-ANGLE_CONV_FACTOR = 0.001534
-#: Heading units per turn.
+#: Heading units per turn (the firmware's unit).
 HEADING_UNITS = 4096
+#: The firmware's heading unit, rad: exactly 2 pi / 4096, so 4096 units are one turn.
+TRUE_ANGLE_CONV = 2 * math.pi / HEADING_UNITS
+#: The default of :class:`OdometryIntegrator`: true headings.
+ANGLE_CONV_FACTOR = TRUE_ANGLE_CONV
+#: ARIA's params/amigo.p, amigo-sh.p and p3dx.p ``AngleConvFactor`` (rad per unit): a rounding
+#: of 2 pi / 4096, 0.26 % low; what ``heading_units="aria"`` decodes with for those robots.
+ARIA_PARAMS_ANGLE_CONV = 0.00153
+#: How a client may read THPOS: ``"true"`` (2 pi / 4096) or ``"aria"`` (the profile's
+#: ``angle_conv_factor``, ARIA's parameter-file value).
+HEADING_UNIT_CHOICES = ("true", "aria")
 _XY_MODULUS = 0x8000
 _XY_WRAP = 0x1000
 
@@ -59,6 +76,33 @@ def unwrap_xy_delta(delta: int) -> int:
     if delta < -_XY_WRAP:
         delta += _XY_MODULUS
     return delta
+
+
+def angle_conv_for(heading_units: str, robot=None) -> float:
+    """Rad per THPOS unit for a way of reading headings.
+
+    Parameters
+    ----------
+    heading_units : {'true', 'aria'}
+        ``'true'``: the firmware's unit, 2 pi / 4096 (:data:`TRUE_ANGLE_CONV`).
+        ``'aria'``: as ARIA reads it, the robot profile's ``angle_conv_factor`` (its
+        parameter file's AngleConvFactor, 0.00153 for the bundled robots).
+    robot : RobotProfile, optional
+        Needed for ``'aria'``.
+
+    Examples
+    --------
+    >>> angle_conv_for("true") * 4096 == 2 * math.pi
+    True
+    """
+    if heading_units == "true":
+        return TRUE_ANGLE_CONV
+    if heading_units == "aria":
+        if robot is None:
+            raise ParameterError("heading units 'aria' need a robot profile (its angle_conv_factor)")
+        return float(robot.angle_conv_factor)
+    raise ParameterError(f"heading units must be one of {', '.join(HEADING_UNIT_CHOICES)}, "
+                         f"got {heading_units!r}")
 
 
 def unwrap_heading_delta(delta: int) -> int:
@@ -89,8 +133,8 @@ class OdometryIntegrator:
     dist_conv : float
         DistConvFactor, mm per position unit (``amigo`` 0.5083, ``amigo-sh`` 1.0).
     angle_conv : float, optional
-        AngleConvFactor, rad per heading unit (ARIA's default 0.001534; the
-        robot profiles carry their parameter file's 0.00153).
+        Rad per heading unit: by default the firmware's 2 pi / 4096 (true headings);
+        ARIA reads with its parameter file's AngleConvFactor (0.00153).
 
     Notes
     -----
@@ -118,7 +162,7 @@ class OdometryIntegrator:
         self.reset()
 
     @classmethod
-    def for_robot(cls, robot) -> "OdometryIntegrator":
+    def for_robot(cls, robot, heading_units: str = "true") -> "OdometryIntegrator":
         """An integrator with a robot profile's factors.
 
         Parameters
@@ -126,12 +170,14 @@ class OdometryIntegrator:
         robot : RobotProfile or str
             A profile from :func:`sonargrid_cli.logs.robots.load_robot`, or a
             name/path it accepts.
+        heading_units : {'true', 'aria'}, optional
+            See :func:`angle_conv_for`: true headings (default) or as ARIA reads them.
         """
         if isinstance(robot, str) or hasattr(robot, "__fspath__"):
             from ..logs.robots import load_robot
 
             robot = load_robot(robot)
-        return cls(robot.conversion("distance"), robot.conversion("angle"))
+        return cls(robot.conversion("distance"), angle_conv_for(heading_units, robot))
 
     def reset(self) -> None:
         """Forget all SIPs; the next one anchors the pose again."""

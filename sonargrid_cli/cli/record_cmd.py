@@ -35,8 +35,13 @@ from .common import FiniteFloat, check_can_create, one_line_errors, parse_start_
               metavar="SECONDS",
               help="Fail after this long without a robot (port refused, connections closed, no SYNC reply); "
                    "reconnects back off from 0.5 s, doubling up to 5 s.")
+@click.option("--heading-units", type=click.Choice(["true", "aria"]), default=None,
+              help="How SIP headings are read: true (2 pi / 4096 rad per unit, one turn = 4096; the "
+                   "default) or aria (the robot profile's AngleConvFactor, 0.00153, as ARIA and RosAria "
+                   "read them, 0.26 %% low). Written to the log header; --append keeps the log's.")
 @one_line_errors
-def record(port, baud, out, duration, drive, raw, replay_path, append, force, start_pose, give_up_after):
+def record(port, baud, out, duration, drive, raw, replay_path, append, force, start_pose, give_up_after,
+           heading_units):
     """Record sonar readings and odometry poses from an ARCOS robot into a sonarlog.
 
     Connects as ARIA does (sync, OPEN, SONAR 1, and ENABLE 1 when driving), keeps
@@ -49,6 +54,9 @@ def record(port, baud, out, duration, drive, raw, replay_path, append, force, st
     the robot's odometry restarts at 0 (a reboot while the link was down), and with
     --append, the new poses continue from the log's last pose, said on stderr and
     listed in the header's frame_joins.
+
+    Headings are true (the robot's 4096 units per turn) unless --heading-units aria
+    reads them as ARIA does; the header's heading_units says which.
 
     \b
     Examples:
@@ -64,10 +72,11 @@ def record(port, baud, out, duration, drive, raw, replay_path, append, force, st
         raise click.UsageError("--start-pose goes into the header of a new log; --append keeps the existing header")
     if replay_path is not None:
         if port or drive or raw or duration:
-            raise click.UsageError("--replay decodes a capture: it takes only --out, --append, --force "
-                                   "or --start-pose")
+            raise click.UsageError("--replay decodes a capture: it takes only --out, --append, --force, "
+                                   "--start-pose or --heading-units")
         check_can_create(out)
-        counts = replay(replay_path, out, append=append, start_pose=start_pose, force=force)
+        counts = replay(replay_path, out, append=append, start_pose=start_pose, force=force,
+                        heading_units=heading_units)
         click.echo(f"replayed {replay_path}: {counts['rows']} readings from {counts['sips']} SIPs, "
                    f"{counts['bad_packets']} bad packets -> {out}", err=True)
         return
@@ -85,7 +94,7 @@ def record(port, baud, out, duration, drive, raw, replay_path, append, force, st
     status = StatusLine(sys.stderr)
     recorder = Recorder(port, out, baud=int(baud), duration=duration, drive=drive_obj, raw=raw,
                         append=append, force=force, status=status, start_pose=start_pose,
-                        give_up_after=give_up_after)
+                        give_up_after=give_up_after, heading_units=heading_units)
     summary = recorder.run()
     click.echo(f"record: {summary.rows} readings from {summary.sips} SIPs of {summary.robot or 'the robot'}, "
                f"{summary.bad_packets} bad packets, {summary.reconnects} reconnects, "

@@ -12,8 +12,10 @@ from ..yamlfile import read_yaml_file
 
 ROBOTS_DIR = CONFIGS_DIR / "robots"
 
-#: ARIA's built-in AngleConvFactor (2 pi / 4096, ``ArRobotParams``), used only for a
+#: ARIA's built-in AngleConvFactor (2 pi / 4096 rounded to 0.001534, ``ArRobotParams``), for a
 #: profile that names none; ARIA's params files override it (``amigo*.p``, ``p3dx.p``: 0.00153).
+#: A profile's factor is how ARIA reads headings (``record --heading-units aria``); the robot
+#: itself counts 4096 units per turn (``arcos.TRUE_ANGLE_CONV``), and sim-robot encodes so.
 ARIA_DEFAULT_ANGLE_CONV = 0.001534
 
 
@@ -31,7 +33,7 @@ class RobotProfile:
     max_range_mm: float = 5000.0
     sonar_cycle_ms: float = 40.0
     description: str = ""
-    angle_conv_factor: float = ARIA_DEFAULT_ANGLE_CONV  # rad per SIP heading unit (AngleConvFactor)
+    angle_conv_factor: float = ARIA_DEFAULT_ANGLE_CONV  # ARIA's AngleConvFactor, rad per unit (as ARIA reads)
 
     def conversion(self, key: str) -> float:
         """A conversion factor; ``"angle"`` is :attr:`angle_conv_factor`."""

@@ -4,7 +4,9 @@
 out of them (junk and bad checksums are skipped and counted by the receiver),
 learns the robot from the SYNC2 reply (the subclass picks the profile, so
 ``amigo`` and ``amigo-sh`` get their own conversion factors), integrates odometry
-from every SIP as ARIA does, and turns each new sonar reading into a row
+from every SIP as ARIA does (headings in true degrees, 2 pi / 4096 per unit, unless
+``heading_units="aria"`` reads them with the profile's AngleConvFactor as ARIA does),
+and turns each new sonar reading into a row
 ``(t_s, x_mm, y_mm, th_deg, sonar, range_mm)`` with the pose of that SIP. A live
 recording and ``record --replay`` run the same decoder on the same timestamps, so
 they write the same rows.
@@ -23,7 +25,8 @@ import math
 from dataclasses import dataclass, field
 
 from .. import arcos
-from ..arcos import OdometryIntegrator, PacketReceiver, Sip, unwrap_heading_delta, unwrap_xy_delta
+from ..arcos import (HEADING_UNIT_CHOICES, OdometryIntegrator, PacketReceiver, Sip, angle_conv_for,
+                     unwrap_heading_delta, unwrap_xy_delta)
 from ..errors import SonargridError
 from ..geometry.se2 import compose
 from ..logs.robots import RobotProfile, load_robot
@@ -108,6 +111,10 @@ class LogDecoder:
     base_pose : (x_mm, y_mm, th_deg), optional
         Continue an existing log's frame from this pose (its last row): the first SIP is
         placed there, with a :class:`FrameJoin`.
+    heading_units : {'true', 'aria'}
+        How THPOS is read: the firmware's 2 pi / 4096 (true headings, the default) or
+        the profile's ``angle_conv_factor`` (ARIA's parameter file: 0.00153), to compare
+        with ARIA or RosAria logs. :meth:`header_fields` says which, for the log header.
 
     Attributes
     ----------
@@ -123,10 +130,13 @@ class LogDecoder:
     """
 
     def __init__(self, profile: RobotProfile | None = None, t_offset: float = 0.0,
-                 base_pose: tuple[float, float, float] | None = None):
+                 base_pose: tuple[float, float, float] | None = None, heading_units: str = "true"):
+        if heading_units not in HEADING_UNIT_CHOICES:
+            angle_conv_for(heading_units)  # raises, naming the choices
+        self.heading_units = heading_units
         self.receiver = PacketReceiver()
         self.profile = profile
-        self.odometry = OdometryIntegrator.for_robot(profile) if profile else None
+        self.odometry = OdometryIntegrator.for_robot(profile, heading_units) if profile else None
         self.t_offset = float(t_offset)
         self.sync2 = None
         self.sips = 0
@@ -140,6 +150,15 @@ class LogDecoder:
         self._pose = self._base
         self._appending = base_pose is not None
         self._new_link = False
+
+    def header_fields(self) -> dict:
+        """What the log header says about the headings: ``heading_units`` and the factor used."""
+        conv = angle_conv_for(self.heading_units, self.profile)
+        how = ("true headings: 4096 THPOS units per turn (2 pi / 4096 rad each)"
+               if self.heading_units == "true" else
+               f"as ARIA reads them: the parameter file's AngleConvFactor {conv:g} rad per THPOS "
+               f"unit, {math.degrees(conv * 4096):.2f} deg per turn of the robot")
+        return {"heading_units": self.heading_units, "angle_conv_factor": conv, "headings": how}
 
     @property
     def bad_packets(self) -> int:
@@ -185,7 +204,7 @@ class LogDecoder:
         profile = profile_for_subclass(reply.subclass)
         if self.profile is None:
             self.profile = profile
-            self.odometry = OdometryIntegrator.for_robot(profile)
+            self.odometry = OdometryIntegrator.for_robot(profile, self.heading_units)
         elif profile.name != self.profile.name:
             raise ProtocolError(f"the robot changed from {self.profile.name!r} to {profile.name!r} "
                                 "between connections")

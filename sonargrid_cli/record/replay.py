@@ -32,7 +32,8 @@ from ..logs.sonarlog import SonarLogWriter, new_header, read_log
 from .decoder import LogDecoder, ProtocolError
 from .outputs import OutputClaim, check_distinct, replace_header
 
-__all__ = ["RAW_VERSION", "RawWriter", "RawEvent", "read_raw", "replay", "log_header"]
+__all__ = ["RAW_VERSION", "RawWriter", "RawEvent", "read_raw", "replay", "log_header",
+           "appended_heading_units"]
 
 RAW_VERSION = 1
 _KINDS = {"session", "open", "close", "rx", "tx", "lost", "note"}
@@ -118,6 +119,7 @@ def log_header(decoder: LogDecoder, source: str, **extra) -> dict:
         header["robot_class"] = decoder.sync2.robot_class
         header["robot_subclass"] = decoder.sync2.subclass
     header["frame"] = "odometry, relative to the first SIP (as ARIA's getPose)"
+    header.update(decoder.header_fields())
     header.update(extra)
     return header
 
@@ -135,13 +137,16 @@ def _session(ev: RawEvent, raw_path) -> tuple[float, tuple | None]:
 
 
 def replay(raw_path: str | Path, out_path: str | Path, append: bool = False,
-           start_pose: tuple[float, float, float] | None = None, force: bool = False) -> dict:
+           start_pose: tuple[float, float, float] | None = None, force: bool = False,
+           heading_units: str | None = None) -> dict:
     """Decode a raw capture into a sonarlog at ``out_path``.
 
     ``start_pose`` (x_m, y_m, th_deg of the robot's start in a world file's frame), when
     given, goes into the new log's header. The output is claimed as ``record``'s is
     (:mod:`.outputs`): never the capture itself, never an existing file without
-    ``force`` or ``append``.
+    ``force`` or ``append``. ``heading_units`` (``"true"`` or ``"aria"``, see
+    :class:`~.decoder.LogDecoder`; None: ``"true"``, or an appended log's own) says how
+    THPOS is read.
 
     Returns
     -------
@@ -152,12 +157,31 @@ def replay(raw_path: str | Path, out_path: str | Path, append: bool = False,
     header, events = read_raw(raw_path)
     claim = OutputClaim(out_path, force=force, append=append)
     try:
-        return _replay(raw_path, out_path, header, events, append, start_pose, claim)
+        units = appended_heading_units(out_path, heading_units) if append else (heading_units or "true")
+        return _replay(raw_path, out_path, header, events, append, start_pose, claim, units)
     finally:
         claim.release()
 
 
-def _replay(raw_path, out_path, header, events, append, start_pose, claim) -> dict:
+def appended_heading_units(log_path, asked: str | None) -> str:
+    """The heading units of a log being continued: its header's, which ``asked`` must match.
+
+    A log without ``heading_units`` in its header (or an empty or new file) takes
+    ``asked`` (default ``"true"``).
+    """
+    path = Path(log_path)
+    have = None
+    if path.is_file() and path.stat().st_size > 0:
+        have = read_log(path).header.get("heading_units")
+    if have is None:
+        return asked or "true"
+    if asked is not None and asked != have:
+        raise InputError(path, f"its headings are in {have!r} units (heading_units in the header); "
+                         f"--append cannot add {asked!r} ones: drop --heading-units or write a new log")
+    return str(have)
+
+
+def _replay(raw_path, out_path, header, events, append, start_pose, claim, heading_units) -> dict:
     decoder = None
     writer = None
     sessions = 0
@@ -182,11 +206,12 @@ def _replay(raw_path, out_path, header, events, append, start_pose, claim) -> di
                 sessions += 1
                 offset, pose = _session(ev, raw_path)
                 decoder = LogDecoder(profile=decoder.profile if decoder else None, t_offset=offset,
-                                     base_pose=pose if pose is not None else base)
+                                     base_pose=pose if pose is not None else base,
+                                     heading_units=heading_units)
                 base = None
                 continue
             if decoder is None:
-                decoder = LogDecoder(base_pose=base)
+                decoder = LogDecoder(base_pose=base, heading_units=heading_units)
                 sessions += 1
             if ev.kind == "open":
                 decoder.new_connection()

@@ -36,7 +36,7 @@ from .decoder import FrameJoin, LogDecoder, profile_for_subclass
 from .driver import ScriptedDriver
 from .link import Handshake, LinkLost, PortError, open_port
 from .outputs import OutputClaim, check_distinct, replace_header
-from .replay import RawWriter, log_header
+from .replay import RawWriter, appended_heading_units, log_header
 
 __all__ = ["Recorder", "RecordSummary", "KEEPALIVE_S", "LINK_TIMEOUT_S", "GIVE_UP_AFTER_S", "StatusLine",
            "backoff_s"]
@@ -132,6 +132,9 @@ class Recorder:
     give_up_after : float
         Fail after this many seconds without a robot (the port refused, every connection
         closed, no SYNC reply), from the start or from the loss of the link.
+    heading_units : {'true', 'aria'}, optional
+        How THPOS is read (:class:`~.decoder.LogDecoder`); None: ``"true"``, or with
+        ``append`` the log's own (a different choice is refused). Written to the header.
     opener : callable, optional
         Stand-in for ``serial.serial_for_url``.
     """
@@ -140,7 +143,7 @@ class Recorder:
                  drive=None, raw=None, append: bool = False, force: bool = False,
                  status: StatusLine | None = None, opener=None, clock=time.monotonic,
                  start_pose: tuple[float, float, float] | None = None,
-                 give_up_after: float = GIVE_UP_AFTER_S):
+                 give_up_after: float = GIVE_UP_AFTER_S, heading_units: str | None = None):
         if append and force:
             raise SonargridError("--append and --force exclude each other")
         self.port = port
@@ -156,6 +159,7 @@ class Recorder:
         self.opener = opener
         self.clock = clock
         self.give_up_after = float(give_up_after)
+        self.heading_units = heading_units
         self._claims: list[OutputClaim] = []
         self.summary = RecordSummary()
         self._stop_reason: str | None = None
@@ -196,7 +200,7 @@ class Recorder:
         t_offset, base = self._claim_outputs()
         handlers = {}
         try:
-            self._decoder = LogDecoder(t_offset=t_offset, base_pose=base)
+            self._decoder = LogDecoder(t_offset=t_offset, base_pose=base, heading_units=self.heading_units)
             self._t0 = self.clock()
             handlers = self._install_signals()
             self._ser = open_port(self.port, self.baud, opener=self.opener)  # fatal if it fails
@@ -246,6 +250,8 @@ class Recorder:
             for path in (self.out, self.raw_path):
                 if path is not None:
                     self._claims.append(OutputClaim(path, force=self.force, append=self.append))
+            self.heading_units = (appended_heading_units(self.out, self.heading_units) if self.append
+                                  else self.heading_units or "true")
             if self.append and self.out.stat().st_size > 0:
                 f = read_log(self.out).frame
                 if len(f):

@@ -10,8 +10,9 @@ What it does, as an AmigoBot does (``/work/shared/spec/arcos.md``):
 
 - *waiting*: SYNC0 and SYNC1 are echoed, SYNC2 is answered with name, class and
   subclass; anything out of order restarts the handshake; OPEN starts the servers;
-- *open*: a SIP every 100 ms with the odometry (15-bit x/y; the heading in units of
-  the profile's AngleConvFactor, wrapping at 4096), the wheel velocities, flags, the
+- *open*: a SIP every 100 ms with the odometry (15-bit x/y; the true heading in the
+  firmware's unit, 2 pi / 4096, wrapping at 4096 = one turn: never the profile's
+  AngleConvFactor, which is how ARIA *reads* it), the wheel velocities, flags, the
   sonar readings new since the last SIP and the tail up to FAULTFLAGS; PULSE, ENABLE,
   SETA, SETV, SETO, SETRV, SETRA, VEL, RVEL, MOVE, HEAD, DHEAD, SONAR, SONAR_CYCLE,
   STOP, E_STOP, CONFIG (answered with a CONFIGpac); HOSTBAUD, BATTERYINFO (62) and
@@ -47,7 +48,7 @@ WATCHDOG_S = 2.0
 #: A pause this long within a frame abandons it (the receiver's 100 ms gap limit).
 GAP_S = 0.1
 STEP_S = 0.01
-HEADING_UNITS = 4096
+HEADING_UNITS = arcos.HEADING_UNITS  # per turn
 
 
 @dataclass(frozen=True)
@@ -133,7 +134,9 @@ class VirtualAmigo:
         self.vel_conv = robot.conversion("velocity")
         self.range_conv = robot.conversion("range")
         self.diff_conv = robot.conversion("diff")
-        self.angle_conv = robot.angle_conv_factor  # encode as ARIA (and record) will decode
+        # the firmware's unit, a 4096th of a turn, whatever a client's parameter file says
+        # (arcos.md, "Headings"); ARIA's 0.00153 would wrap at 359.06 deg
+        self.angle_conv = arcos.TRUE_ANGLE_CONV
         self.receiver = PacketReceiver()
         self._last_rx: float | None = None
         self.t = 0.0
@@ -320,19 +323,19 @@ class VirtualAmigo:
 
     # ------------------------------------------------------------ headings
     def _units(self, th_rad: float) -> float:
-        """Heading units of an odometric heading (the profile's AngleConvFactor)."""
+        """Heading units (4096 per turn) of an odometric heading."""
         return th_rad / self.angle_conv
 
     def _head_target_rad(self, head_deg: int) -> float:
         """The odometric heading HEAD ``head_deg`` asks for, reached the shorter way round.
 
-        ARIA sends HEAD in the robot's raw frame: ``ArRobot::stateReflector`` turns the
+        HEAD is in the robot's raw frame, true degrees of the firmware's heading (the
+        SIP's wrapped THPOS). ARIA sends it so: ``ArRobot::stateReflector`` turns the
         heading asked for (by ``setHeading``, and by ``setDeltaHeading``, which adds the
         delta to ``getTh()`` and is sent as HEAD, never DHEAD) into ``rawTh``, the degrees
-        of ``AngleConvFactor x THPOS`` (``myRawEncoderPose``, set in
-        ``processMotorPacket``), rounded to whole degrees. So the goal is compared with
-        the SIP's wrapped heading in those units, and ``isHeadingDone`` (3 deg) holds
-        when the robot stops there.
+        of ``AngleConvFactor x THPOS``, rounded to whole degrees. Read with ARIA's 0.00153
+        that is 0.26 % off the true heading (under 0.5 deg), well within ``isHeadingDone``'s
+        3 deg.
         """
         now = self._units(self.kin.odo_th_rad)
         wrapped_now = (now + HEADING_UNITS / 2) % HEADING_UNITS - HEADING_UNITS / 2
@@ -381,7 +384,8 @@ class VirtualAmigo:
         flags = (0x01 if self.motors else 0) | (0x02 if self.sonar_on else 0)
         control = 0
         if k.head_target_rad is not None:
-            control = (int(round(self._units(k.head_target_rad))) + 2048) % 4096 - 2048
+            control = (int(round(self._units(k.head_target_rad))) + HEADING_UNITS // 2) % HEADING_UNITS \
+                - HEADING_UNITS // 2
         readings = tuple(self.pending)
         self.pending.clear()
         sip = Sip(

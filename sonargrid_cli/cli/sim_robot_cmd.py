@@ -49,7 +49,8 @@ def sim_robot(world, robot, use_pty, tcp, start, faults, seed, truth, command_lo
     over the pty) and `sonargrid record` can connect to it.
 
     Over TCP it serves one client at a time; others wait their turn. A client
-    that sends no valid packet for 4 s, or stops reading, is dropped.
+    that sends no valid packet for 4 s is dropped, and so is one whose buffers
+    are full (it stopped reading): sends never wait.
 
     \b
     Examples:

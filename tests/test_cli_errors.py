@@ -138,6 +138,7 @@ def test_map_refuses_a_huge_grid(tmp_path):
 
 # ---------------------------------------------------------------- 3. --npy / --png at exactly the path
 
+@pytest.mark.slow
 def test_map_writes_exactly_the_paths_given(tmp_path):
     log = small_log(tmp_path / "a.sonarlog")
     result = run("map", log, "--npy", tmp_path / "noext", "--png", tmp_path / "picture")

@@ -54,6 +54,7 @@ def _source_files(folder: Path) -> set[str]:
             if p.is_file() and "__pycache__" not in p.parts and p.suffix != ".pyc"}
 
 
+@pytest.mark.slow
 def test_wheel_ships_every_config_robot_world_drive_and_bundled_log(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     shipped = {n.removeprefix("sonargrid_cli/configs/") for n in names if n.startswith("sonargrid_cli/configs/")}
@@ -81,6 +82,7 @@ def _installed_run(site: Path, cwd: Path, *args: str) -> subprocess.CompletedPro
                           timeout=120)
 
 
+@pytest.mark.slow
 def test_installed_wheel_finds_its_configs_from_an_empty_directory(installed, tmp_path):
     probe = (
         "from sonargrid_cli import resources as r\n"

@@ -49,6 +49,7 @@ def write_config(d, runs=RUNS):
     return path
 
 
+@pytest.mark.slow
 def test_a_toy_model_sweeps_end_to_end_with_every_rule(tmp_path, toy):
     cfg = load_config(write_config(tmp_path))
     outcome = run_sweep(cfg, tmp_path / "run", progress=False)
@@ -81,6 +82,7 @@ def _grid(d):
     return sweep_grid(cfg, load_logs(cfg))
 
 
+@pytest.mark.slow
 def test_mixed_rows_resume_after_a_lost_chunk(tmp_path):
     runs = """runs:
   - model: proposed

@@ -156,6 +156,7 @@ def log_rows(path):
 
 # ---------------------------------------------------------------- item 4: one output, two records
 
+@pytest.mark.slow
 def test_second_record_on_the_same_new_output_is_refused(peer, tmp_path):
     """By construction: A has claimed the new log and is held in the handshake when B starts."""
     go = threading.Event()

@@ -107,6 +107,7 @@ def check_numbers(summary, frame):
     assert summary["truth"]["best"]["point"] == int(frame["point"].iloc[int(np.nanargmax(scores))])
 
 
+@pytest.mark.slow
 def test_every_section_and_figure(reported):
     _, out, summary, _ = reported
     html = (out / "index.html").read_text()
@@ -123,6 +124,7 @@ def test_every_section_and_figure(reported):
     assert "Verdict:" in html and summary["truth"]["verdict"] in html
 
 
+@pytest.mark.slow
 def test_summary_numbers_equal_our_own(reported):
     _, _, summary, frame = reported
     check_numbers(summary, frame)
@@ -154,6 +156,7 @@ def expected_verdict(frame, column, higher):
     return rho, rank, verdict
 
 
+@pytest.mark.slow
 def test_verdict_follows_the_numbers(reported):
     _, _, summary, frame = reported
     rows = {r["measure"]: r for r in summary["truth"]["measures"]}
@@ -169,6 +172,7 @@ def test_verdict_follows_the_numbers(reported):
                                               "fair_top": FAIR_TOP, "confound_fraction": 0.5}
 
 
+@pytest.mark.slow
 def test_verdict_rule_on_made_up_rows(reported):
     """The rule's edges, and the wording of the coverage caveat, on rows made up here."""
     from sonargrid_cli.report.truth_analysis import confounded, judge, verdict_text
@@ -215,6 +219,7 @@ def partial_by_lstsq(x, y, z):
     return float(np.corrcoef(ex, ey)[0, 1])
 
 
+@pytest.mark.slow
 def test_coverage_confound_numbers_equal_our_own(reported):
     _, out, summary, frame = reported
     scores = frame["map_score"].to_numpy(dtype=float)
@@ -251,6 +256,7 @@ def test_coverage_confound_numbers_equal_our_own(reported):
             is flagged
 
 
+@pytest.mark.slow
 def test_incomplete_run_with_a_failed_point(reported, tmp_path):
     """Fewer points than asked, one failed (NaN measures): a prominent warning, numbers over what exists."""
     d, _, _, frame = reported
@@ -287,6 +293,7 @@ def test_not_a_run_is_one_clear_line(tmp_path, make):
         open_run(target)
 
 
+@pytest.mark.slow
 def test_standard_model_optimum_is_over_its_own_parameters(tmp_path):
     params = "  beta: [10, 20]\n  tolerance: [0.5, 1.0, 1.5]\n  max_occupied: 0.98\n"
     run_sweep(load_config(make_config(tmp_path, "standard", params, steps=30)), tmp_path / "run", progress=False)
@@ -324,6 +331,7 @@ def _chromium():
     return "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None
 
 
+@pytest.mark.slow
 def test_page_opens_in_headless_chromium_with_every_image(reported, tmp_path):
     browser = _chromium()
     if browser is None:
@@ -345,6 +353,7 @@ def _bare_copy(reported, tmp_path) -> Path:
     return run
 
 
+@pytest.mark.slow
 def test_out_that_is_not_a_report_is_kept_unless_forced(reported, tmp_path, monkeypatch):
     run = _bare_copy(reported, tmp_path)
     out = tmp_path / "mine"
@@ -367,6 +376,7 @@ def test_out_that_is_not_a_report_is_kept_unless_forced(reported, tmp_path, monk
     assert written == [out, out, run / "report"]
 
 
+@pytest.mark.slow
 def test_corrupt_chunk_without_results_is_one_line(reported, tmp_path):
     run = _bare_copy(reported, tmp_path)
     (run / "results.parquet").unlink()
@@ -377,6 +387,7 @@ def test_corrupt_chunk_without_results_is_one_line(reported, tmp_path):
     assert "unreadable chunk" in line
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("content", [b"", b"\x93NUMPY garbage", None])
 def test_corrupt_run_truth_is_one_line(reported, tmp_path, content):
     run = _bare_copy(reported, tmp_path)

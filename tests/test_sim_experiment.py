@@ -29,6 +29,7 @@ def paper_runs():
     return runs, (time.perf_counter() - started) / 2
 
 
+@pytest.mark.slow
 def test_five_minute_run_is_fast_and_the_right_size(paper_runs):
     (runs, seconds) = paper_runs
     header, frame = runs[0]

@@ -68,6 +68,7 @@ def test_study_config_errors_name_file_line_and_key(tmp_path):
         load_study(path)
 
 
+@pytest.mark.slow
 def test_a_tiny_study_end_to_end_and_resumes(tmp_path, monkeypatch):
     drive = tmp_path / "short.yaml"
     drive.write_text("start_pose: [1.0, 2.0, 0.0]\nsegments:\n  - {forward_mm: 1500, speed_mm_s: 300}\n"

@@ -115,6 +115,7 @@ def test_rerun_of_a_complete_run_computes_nothing(finished):
     pd.testing.assert_frame_equal(pd.read_parquet(d / "run" / "results.parquet"), frame)
 
 
+@pytest.mark.slow
 def test_changed_config_is_refused_and_new_starts_over(tmp_path):
     cfg_path = make_config(tmp_path)
     result = CliRunner().invoke(main, ["sweep", str(cfg_path), "--out", str(tmp_path / "run"), "-q"])
@@ -207,6 +208,7 @@ def _wait_for_chunks(out: Path, n: int, proc, timeout=120):
 
 @pytest.mark.parametrize("sig, backend", [(signal.SIGKILL, "threads"), (signal.SIGINT, "threads"),
                                           (signal.SIGKILL, "loky"), (signal.SIGINT, "loky")])
+@pytest.mark.slow
 def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, finished, sig, backend):
     # a bigger sweep (96 points) on the same logs as the module's finished run
     cfg_path = make_config(tmp_path, p5="[6, 8, 10, 15, 20, 25, 30, 40]", p2="[0.05, 0.1, 0.15]", steps=400)
@@ -230,6 +232,7 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, finished, sig,
     pd.testing.assert_frame_equal(frame[METRIC_COLUMNS], expected[METRIC_COLUMNS])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", ["loky", "dask"])
 def test_every_backend_gives_the_threads_results(finished, tmp_path, backend):
     if backend == "dask":
@@ -337,6 +340,7 @@ def _alive(pid: int) -> bool:
         return False
 
 
+@pytest.mark.slow
 @pytest.mark.realtime  # about 12 s: a sweep process, its workers' start-up, a first chunk
 def test_workers_end_when_the_sweep_alone_is_killed(tmp_path):
     """SIGKILL of the sweep's process only (not its group): its loky workers follow within a second."""

@@ -71,6 +71,7 @@ def copy_of_done(done_run, tmp_path):
 
 
 # ------------------------------------------------------------ interrupts and errors in prepare
+@pytest.mark.slow
 def test_ctrl_c_in_prepare_exits_130_and_leaves_a_resumable_run(tmp_path, monkeypatch):
     cfg_path, out = make_config(tmp_path), tmp_path / "run"
 
@@ -91,6 +92,7 @@ def test_ctrl_c_in_prepare_exits_130_and_leaves_a_resumable_run(tmp_path, monkey
     assert manifest(out)["resumed"] == 1
 
 
+@pytest.mark.slow
 def test_error_in_prepare_leaves_a_run_to_resume_or_clear(tmp_path):
     cfg_path, out = make_config(tmp_path), tmp_path / "run"
     log_b = tmp_path / "b.sonarlog"
@@ -128,6 +130,7 @@ SLOW_PREPARE = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL])
 def test_signal_in_prepare_then_the_same_command_finishes(tmp_path, sig):
     """The README's promise, for a signal that comes while the tables are being built."""
@@ -194,6 +197,7 @@ def test_new_clears_a_run_of_an_older_sonargrid(tmp_path):
 
 
 # ------------------------------------------------------------ the lock and the tables
+@pytest.mark.slow
 def test_a_second_sweep_into_a_running_directory_is_refused(copy_of_done):
     cfg_path, out = copy_of_done
     before = (out / "results.parquet").read_bytes()
@@ -304,6 +308,7 @@ def _params_of_another_point(chunk: Path) -> None:
                                     _without_a_measure, _params_of_another_point],
                          ids=["truncated", "flipped-vsdns-page", "only-point", "nan-vsdns", "no-baron",
                               "foreign-parameters"])
+@pytest.mark.slow
 def test_a_damaged_chunk_is_set_aside_and_recomputed_in_the_same_run(copy_of_done, damage):
     """Resume checks every column of a chunk, not only 'point', before counting it done."""
     cfg_path, out = copy_of_done
@@ -321,6 +326,7 @@ def test_a_damaged_chunk_is_set_aside_and_recomputed_in_the_same_run(copy_of_don
     pd.testing.assert_frame_equal(frame[columns], expected[columns])
 
 
+@pytest.mark.slow
 def test_a_chunk_damaged_during_the_run_makes_it_incomplete_and_exit_non_zero(copy_of_done, monkeypatch):
     cfg_path, out = copy_of_done
     chunk = sorted((out / "chunks").glob("chunk-*.parquet"))[0]
@@ -342,6 +348,7 @@ def _disk_full(path):
     raise OSError(errno.ENOSPC, "No space left on device", str(path))
 
 
+@pytest.mark.slow
 def test_a_full_disk_is_one_line_and_the_run_failed(copy_of_done, monkeypatch):
     cfg_path, out = copy_of_done
     for chunk in sorted((out / "chunks").glob("chunk-*.parquet"))[:2]:
@@ -386,6 +393,7 @@ def test_leftovers_of_a_kill_are_removed_at_open(copy_of_done):
     assert_complete(out)
 
 
+@pytest.mark.slow
 def test_workers_never_use_tables_cached_from_an_earlier_build(tmp_path):
     """In-process (and reused loky) workers cache tables by path; --new on other logs rebuilds them."""
     from joblib import parallel_config

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from sonargrid_cli.geometry import sensor_readings  # noqa: E402
-from sonargrid_cli.maps import batch_size, build_map, build_maps  # noqa: E402
+from sonargrid_cli.fusion.bayes import batch_size, build_map, build_maps  # noqa: E402
 from sonargrid_cli.models import make_model, registry  # noqa: E402
 from sonargrid_cli.sweep import load_config, run_sweep  # noqa: E402
 from sonargrid_cli.sweep.prepare import prepare  # noqa: E402

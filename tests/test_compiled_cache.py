@@ -17,9 +17,9 @@ def _copy_package(tmp_path, monkeypatch):
 
 def test_the_scan_finds_every_numba_module_without_a_list():
     found = {str(p) for p in compiled_cache.compiled_sources()}
-    assert {"kernels.py", "models/evaluate.py", "models/proposed.py", "models/standard.py", "models/elfes.py",
+    assert {"fusion/bayes_kernels.py", "models/evaluate.py", "models/proposed.py", "models/standard.py", "models/elfes.py",
             "models/ros.py", "models/mrpt.py", "fusion/dempster.py", "fusion/himm.py"} <= found
-    assert "sweep/config.py" not in found and "mapping.py" not in found
+    assert "sweep/config.py" not in found and "mapping.py" not in found and "fusion/bayes.py" not in found
 
 
 def test_editing_any_compiled_source_moves_the_cache(tmp_path, monkeypatch):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from sonargrid_cli import kernels, maps
+from sonargrid_cli.fusion import bayes as maps, bayes_kernels as kernels
 from sonargrid_cli.geometry import Grid, Readings, build_table
 from sonargrid_cli.models import ParameterizedModel, StandardModel
 

@@ -13,7 +13,7 @@ from sonargrid_cli.cli import main
 from sonargrid_cli.errors import ParameterError
 from sonargrid_cli.geometry import Grid, Readings, build_table, fit_grid, sensor_readings
 from sonargrid_cli.logs import write_log
-from sonargrid_cli.maps import build_map
+from sonargrid_cli.fusion.bayes import build_map
 from sonargrid_cli.models import ParameterizedModel, StandardModel
 
 from .reference import proposed_p, reference_map, standard_p

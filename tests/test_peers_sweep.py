@@ -10,7 +10,7 @@ from sonargrid_cli.fusion.dempster import build_ds_map
 from sonargrid_cli.fusion.himm import build_himm_map
 from sonargrid_cli.geometry import build_table, sensor_readings
 from sonargrid_cli.logs import read_log
-from sonargrid_cli.maps import build_map
+from sonargrid_cli.fusion.bayes import build_map
 from sonargrid_cli.models import make_model, registry
 from sonargrid_cli.models.evaluate import evaluate
 from sonargrid_cli.sweep import load_config, run_sweep

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sonargrid_cli.maps import batch_size, build_map, build_maps
+from sonargrid_cli.fusion.bayes import batch_size, build_map, build_maps
 from sonargrid_cli.models import make_model
 from sonargrid_cli.sweep import load_config
 from sonargrid_cli.sweep.evaluate import Task, run_task, task_table_dirs
@@ -67,7 +67,7 @@ def test_build_maps_equals_build_map_per_set_with_mixed_cones(tmp_path):
 
 
 def test_batch_size_bounds_the_state_by_cells():
-    from sonargrid_cli.maps import BATCH_CELLS
+    from sonargrid_cli.fusion.bayes import BATCH_CELLS
 
     assert BATCH_CELLS == 2**20  # the README's and maps' figures: 104 sets at 100 x 100, 6 at 400 x 400
     assert batch_size(100 * 100) == 104
@@ -81,7 +81,7 @@ def test_batch_size_bounds_the_state_by_cells():
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="uncompiled: there are no compiled signatures to count")
 def test_warm_up_compiles_the_batched_kernel_for_the_workers_memory_mapped_tables(tmp_path):
     from sonargrid_cli.geometry import GeometryTable
-    from sonargrid_cli.kernels import accumulate_maps
+    from sonargrid_cli.fusion.bayes_kernels import accumulate_maps
     from sonargrid_cli.models.evaluate import specialise
     from sonargrid_cli.sweep.evaluate import warm_up
 

@@ -1,8 +1,21 @@
-"""Bayesian fusion (the paper's eqs. 5-6) as summed log-odds, with the sequential form as oracle."""
+"""The Bayes rule (the paper's eqs. 5-6): stream the geometry table through a model, sum log-odds per cell.
+
+``build_map`` fuses one parameter set; ``build_maps`` fuses K sets of one model in one
+pass over the table (the sweep's), equal to K ``build_map`` calls; ``posterior`` reads a
+map out of the summed log-odds, and ``sequential_update`` (recursive Bayes) is the
+tests' oracle. The other rules have their own cell states in ``dempster.py`` and
+``himm.py``; all three sit behind ``rules``.
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+
+from ..geometry import GeometryTable, Grid
+from ..models.evaluate import extent_passes, specialise
+from .bayes_kernels import accumulate_map, accumulate_maps
 
 
 def logit(p) -> np.ndarray:
@@ -40,3 +53,127 @@ def sequential_update(prior, p_s_occupied) -> np.ndarray:
     denominator = numerator + (1.0 - p) * (1.0 - prior)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(denominator > 0, numerator / np.where(denominator > 0, denominator, 1.0), prior)
+
+
+@dataclass(frozen=True)
+class EvidenceMap:
+    """A built map: the posterior grid and the per-cell sample moments VSDNS needs.
+
+    ``count``, ``total`` and ``total_sq`` are the number, sum and sum of squares of
+    (P(s|O) - 0.5) over the values other than 0.5 that reached each cell.
+    """
+
+    grid: Grid
+    part_logodds: np.ndarray  # (parts, n_cells): the summed log-odds of each interleaved part
+    count: np.ndarray
+    total: np.ndarray
+    total_sq: np.ndarray
+
+    @property
+    def logodds(self) -> np.ndarray:
+        """Summed log-odds of all readings, flat."""
+        return self.part_logodds.sum(axis=0)
+
+    def posterior(self, prior: float = 0.5, clamp=None) -> np.ndarray:
+        """The map, shape (ny, nx), ``map[iy, ix]``."""
+        return posterior(self.logodds, prior, clamp).reshape(self.grid.shape)
+
+    def part_posterior(self, part: int, prior: float = 0.5, clamp=None) -> np.ndarray:
+        """The map of the readings of firing cycles ``part, part + parts, ...`` alone."""
+        return posterior(self.part_logodds[part], prior, clamp).reshape(self.grid.shape)
+
+    @property
+    def sampled_cells(self) -> int:
+        """Cells that got at least one value other than 0.5."""
+        return int(np.count_nonzero(self.count))
+
+    @property
+    def moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.count, self.total, self.total_sq
+
+    def measures(self) -> dict:
+        """The rule's own measures: Bayes has none."""
+        return {}
+
+
+def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True) -> EvidenceMap:
+    """Fuse every reading of the table under ``model`` (a ``models`` instance).
+
+    With ``parts = 2`` the same pass also keeps the maps of the even and the odd
+    firing cycles apart (two halves of the log, each with every transducer).
+    ``moments=False`` skips the VSDNS sums (left zero) where they are not needed.
+    """
+    if parts < 1:
+        raise ValueError(f"parts must be >= 1 (got {parts})")
+    table.check_serves(model.cone_deg, model.region1_halfwidth)
+    n = table.grid.n_cells
+    logodds = np.zeros((parts, n))
+    count = np.zeros(n, dtype=np.int64)
+    total = np.zeros(n)
+    total_sq = np.zeros(n)
+    specialise(accumulate_map, model.code)(model.code, model.params(), float(model.cone_deg), float(model.region1_halfwidth),
+                   table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
+                   logodds, moments, count, total, total_sq)
+    return EvidenceMap(table.grid, logodds, count, total, total_sq)
+
+
+#: Cells x sets of one batch of :func:`build_maps`: bounds its memory, whatever the grid
+#: (12 float64 per cell and set: the kernel's odds and folded log-odds of two parts and
+#: three moments, and the results' two parts and three moments), 96 MiB: K <= 104 sets
+#: at 100 x 100 cells, 26 at 200 x 200, 6 at 400 x 400.
+BATCH_CELLS = 2**20
+
+
+def batch_size(n_cells: int) -> int:
+    """Sets per batch on a grid of ``n_cells``: at least 1, at most BATCH_CELLS / n_cells."""
+    return max(1, BATCH_CELLS // max(n_cells, 1))
+
+
+@dataclass(frozen=True)
+class EvidenceMaps:
+    """K built maps of one model: ``EvidenceMap``'s arrays with a leading set axis."""
+
+    grid: Grid
+    part_logodds: np.ndarray  # (K, parts, n_cells)
+    count: np.ndarray  # (K, n_cells), as the three below
+    total: np.ndarray
+    total_sq: np.ndarray
+
+    def posteriors(self) -> np.ndarray:
+        """The K maps, shape (K, ny, nx)."""
+        return posterior(self.part_logodds.sum(axis=1)).reshape(-1, *self.grid.shape)
+
+    def part_posteriors(self, part: int) -> np.ndarray:
+        """The K maps of the readings of firing cycles ``part, part + parts, ...``, (K, ny, nx)."""
+        return posterior(self.part_logodds[:, part]).reshape(-1, *self.grid.shape)
+
+    @property
+    def moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The (K, cells) count, sum and sum of squares VSDNS needs."""
+        return self.count, self.total, self.total_sq
+
+    @property
+    def sampled_cells(self) -> np.ndarray:
+        """Per map, the cells that got at least one value other than 0.5, (K,)."""
+        return np.count_nonzero(self.count, axis=1)
+
+    def measures(self) -> dict:
+        """The rule's own measures: Bayes has none."""
+        return {}
+
+
+def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = True) -> EvidenceMaps:
+    """:func:`build_map` of each of ``models`` (one model class, any parameters), a pass per extent.
+
+    Sets sharing a cone and a Region-1 half-width skip the same rows, so they share a
+    pass over the table; the maps come back in the order of ``models``. The caller
+    bounds len(models) (:func:`batch_size`): the state is len(models) x cells.
+    """
+    code, kernel, passes = extent_passes(accumulate_maps, table, models, parts, "build_maps")
+    n, k = table.grid.n_cells, len(models)
+    out = EvidenceMaps(table.grid, np.empty((k, parts, n)), np.zeros((k, n), dtype=np.int64),
+                       np.zeros((k, n)), np.zeros((k, n)))
+    for params, cone, halfwidth, members in passes:
+        kernel(code, params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
+               table.free, table.cycle, members, out.part_logodds, moments, out.count, out.total, out.total_sq)
+    return out

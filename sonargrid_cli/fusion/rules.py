@@ -7,7 +7,7 @@ sums VSDNS needs, or None when the rule keeps none) and ``measures()`` (the rule
 ground-free numbers, e.g. Dempster-Shafer's conflict). Nothing downstream branches on
 the rule (as Cartographer's range-data inserters; conventions.md section 6).
 
-- ``bayes``: summed log-odds (the paper's; ``maps.build_map``), the default;
+- ``bayes``: summed log-odds (the paper's; ``bayes.build_map``), the default;
 - ``dempster-shafer``: masses m(O), m(E), m(U), Dempster's rule, pignistic readout;
 - ``himm``: certainty values 0..15 on the acoustic axis (its own sensor model: the
   chosen model only sets how wide a table is built), option ``gro``.
@@ -28,12 +28,16 @@ class FusionRule:
     ``options`` are its switches with their defaults; ``measures`` the result columns
     its ``measures()`` fills (name -> one-line doc); ``extent`` the (cone degrees,
     reach cells) the table must serve whatever the model; ``uses_model`` is False for
-    a rule with its own sensor model (HIMM).
+    a rule with its own sensor model (HIMM). ``build_many_fn``, where a rule has one,
+    builds K parameter sets of one model in one pass over the table (the sweep's
+    batches); its maps object has ``posteriors()``, ``part_posteriors(part)``,
+    ``moments`` and ``measures()`` with a leading set axis.
     """
 
     name: str
     title: str
     build_fn: Callable = field(repr=False, compare=False)
+    build_many_fn: Callable | None = field(default=None, repr=False, compare=False)
     options: Mapping[str, bool] = field(default_factory=dict)
     measures: Mapping[str, tuple[str, str]] = field(default_factory=dict)  # name -> (dtype, doc)
     extent: tuple[float, float] = (0.0, 0.0)
@@ -46,17 +50,40 @@ class FusionRule:
                                  f"{' (its options: ' + ', '.join(self.options) + ')' if self.options else ''}")
         return self.build_fn(table, model, parts, moments, **{**self.options, **options})
 
+    @property
+    def batched(self) -> bool:
+        """Whether the rule builds K parameter sets in one pass (:meth:`build_many`)."""
+        return self.build_many_fn is not None
+
+    def build_many(self, table, models, parts: int = 1, moments: bool = True):
+        """:meth:`build` of each of ``models`` (one model, any parameters) in one pass over ``table``."""
+        if self.build_many_fn is None:
+            raise ParameterError(f"fusion {self.name!r} builds one parameter set at a time")
+        return self.build_many_fn(table, models, parts, moments)
+
 
 def _bayes(table, model, parts, moments):
-    from ..maps import build_map
+    from .bayes import build_map
 
     return build_map(table, model, parts=parts, moments=moments)
+
+
+def _bayes_many(table, models, parts, moments):
+    from .bayes import build_maps
+
+    return build_maps(table, models, parts=parts, moments=moments)
 
 
 def _dempster(table, model, parts, moments):
     from .dempster import build_ds_map
 
     return build_ds_map(table, model, parts=parts)
+
+
+def _dempster_many(table, models, parts, moments):
+    from .dempster import build_ds_maps
+
+    return build_ds_maps(table, models, parts=parts)
 
 
 def _himm(table, model, parts, moments, gro):
@@ -98,9 +125,9 @@ def parse_label(text: str) -> tuple[FusionRule, dict[str, bool]]:
     return rule, {k: (k in on) for k in rule.options}
 
 
-BAYES = register(FusionRule("bayes", "Bayes (summed log-odds)", _bayes))
+BAYES = register(FusionRule("bayes", "Bayes (summed log-odds)", _bayes, _bayes_many))
 DEMPSTER_SHAFER = register(FusionRule(
-    "dempster-shafer", "Dempster-Shafer (pignistic)", _dempster,
+    "dempster-shafer", "Dempster-Shafer (pignistic)", _dempster, _dempster_many,
     measures={"ds_total_conflict": ("float64", "Dempster-Shafer: sum of the conflict K over every cell update "
                                     "of map a"),
               "ds_mean_conflict": ("float64", "Dempster-Shafer: ds_total_conflict per cell update"),

@@ -1,6 +1,6 @@
 """The reading/cell table: every (cell, r, alpha) that any cone of a sweep could touch, built once.
 
-One map for one parameter set streams over it (see ``maps.build_map``); rows of each
+One map for one parameter set streams over it (see ``fusion.bayes.build_map``); rows of each
 reading are sorted by alpha, so a cone of P5 degrees is a prefix of that reading's
 rows. Saved as plain ``.npy`` files it can be memory-mapped and shared by worker
 processes without pickling.

@@ -238,7 +238,7 @@ class MapSource:
         """The map of any parameter set the sweep's tables serve (e.g. Table 1's mean set)."""
         key = tuple(sorted((k, round(float(v), 12)) for k, v in params.items()))
         if key not in self._cache:
-            from ..maps import build_map
+            from ..fusion.bayes import build_map
             from ..models import make_model
 
             model = make_model(self.run.model, **params)

@@ -1,9 +1,8 @@
 """Sweep points: build their maps and compute every measure. Runs inside the workers.
 
 Points fused by Bayes or Dempster-Shafer are evaluated in batches of one rule, one
-model and one cone (``maps.build_maps``, ``fusion.dempster.build_ds_maps``: one pass
-over each table per extent, the cheap measures over the batch's stack of maps by
-``metrics.batched``); HIMM point by point (:func:`evaluate_point`, also the reference
+model and one cone (the rule's ``build_many``: one pass over each table per extent, the
+cheap measures over the batch's stack of maps by ``metrics.batched``); HIMM point by point (:func:`evaluate_point`, also the reference
 the batched rows equal).
 """
 
@@ -21,8 +20,7 @@ import numpy as np
 from .. import compiled_cache
 from ..geometry import GeometryTable, Grid
 from ..fusion import rules
-from ..fusion.dempster import build_ds_maps
-from ..maps import batch_size, build_maps
+from ..fusion.bayes import batch_size, build_maps
 from ..metrics import batched
 from ..metrics import (
     baron_correlation,
@@ -234,20 +232,13 @@ def _evaluate_one(tables, model, params, truth, threshold, window, fusion):
         return {"error": f"{type(exc).__name__}: {exc}"}, None
 
 
-#: The rules whose maps are built K sets at a time: rule name -> ``builder(table, models, parts, moments)``.
-BATCHED_BUILDERS = {
-    rules.BAYES.name: build_maps,
-    rules.DEMPSTER_SHAFER.name: lambda table, models, parts, moments: build_ds_maps(table, models, parts),
-}
-
-
 def _batches(items, n_cells: int):
     """The points of ``items`` under a batched rule whose model accepts them, as batches of one
     rule, one model and one cone (rows beyond a batch's widest cone are skipped), at most
-    ``maps.batch_size`` each: ``(fusion, [(point, model), ...])``."""
+    ``fusion.bayes.batch_size`` each: ``(fusion, [(point, model), ...])``."""
     groups: dict[tuple, list] = {}
     for point, params, model_name, fusion in items:
-        if fusion not in BATCHED_BUILDERS:
+        if not rules.parse_label(fusion)[0].batched:
             continue
         try:
             model = make_model(model_name, **_own(params))
@@ -282,9 +273,9 @@ def _evaluate_batch(tables, fusion, group, truth, threshold, window) -> dict[int
 
 def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[dict, np.ndarray]:
     """Every measure column of K maps of one rule, name -> (int or float, (K,) values), and map a's stack."""
-    build = BATCHED_BUILDERS[fusion]
+    rule = rules.parse_label(fusion)[0]
     table = tables["a"]
-    evidence = build(table, models, 2, True)
+    evidence = rule.build_many(table, models, 2, True)
     post_a = evidence.posteriors()
     n_readings = table.n_readings
     k = len(models)
@@ -305,7 +296,7 @@ def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[d
         "n_readings": (int, [n_readings] * k),
     }
     if "b" in tables:
-        post_b = build(tables["b"], models, 1, False).posteriors()
+        post_b = rule.build_many(tables["b"], models, 1, False).posteriors()
         agree, occupied = batched.both_agreements_many(post_a, post_b, threshold)
         columns.update(agree_positive=(int, agree.positive), agree_negative=(int, agree.negative),
                        agreement=(float, agree.agreement), agree_only_a=(int, agree.only_a),

@@ -82,7 +82,7 @@ def plan_tasks(pending: list[int], n_workers: int, task_size: int | None) -> lis
 def batch_order(pending: list[int], points: pd.DataFrame, labels: pd.DataFrame) -> list[int]:
     """``pending`` ordered by model, rule, cone and Region-1 half-width, so a task's Bayes
     points share an extent and batch together, one pass over a table per extent
-    (``maps.build_maps``); results are stored by point, whatever the order."""
+    (``fusion.bayes.build_maps``); results are stored by point, whatever the order."""
     from ..models import registry
 
     frame = labels.loc[pending, ["model", "fusion"]].copy()

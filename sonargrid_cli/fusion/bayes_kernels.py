@@ -1,4 +1,5 @@
-"""The compiled (numba) map kernels, called only by ``maps`` (through ``models.evaluate.specialise``).
+"""The Bayes rule's compiled (numba) map kernels, called only by ``fusion.bayes`` (through
+``models.evaluate.specialise``).
 
 The cone-table kernel is geometry's own (``geometry/cone.py``).
 
@@ -12,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .models.evaluate import N_COEFFICIENTS, cell_value, reading_coefficients
+from ..models.evaluate import N_COEFFICIENTS, cell_value, reading_coefficients
 
 
 # The odds of a cell are multiplied up and folded into its log-odds only when they

@@ -68,7 +68,7 @@ def build_cone_table(cx, cy, heading, reach, cone_deg, nx, ny, capacity=0):
 
     Sorting by alpha makes the cone of any narrower half-width a prefix of each reading's rows.
     One pass over the readings: the rows go into buffers of ``capacity`` rows (0: sized
-    from the cones' areas), grown when a reading's bounding box might not fit, and
+    from the cones' areas, at most their boxes on the grid), grown when a reading's bounding box might not fit, and
     trimmed at the end.
     """
     n_readings = cx.size
@@ -76,8 +76,9 @@ def build_cone_table(cx, cy, heading, reach, cone_deg, nx, ny, capacity=0):
     expected = 1024
     widest = 0
     for k in range(n_readings):
-        expected += int(math.pi * reach[k] * reach[k] * min(cone_deg, 180.0) / 180.0 + 4.0 * reach[k]) + 8
-        widest = max(widest, _box_cells(cx[k], cy[k], reach[k], nx, ny))
+        box = _box_cells(cx[k], cy[k], reach[k], nx, ny)  # a reach beyond the grid adds no rows
+        expected += min(int(math.pi * reach[k] * reach[k] * min(cone_deg, 180.0) / 180.0 + 4.0 * reach[k]), box) + 8
+        widest = max(widest, box)
     if capacity > 0:
         expected = capacity
     cell = np.empty(expected, dtype=np.int32)

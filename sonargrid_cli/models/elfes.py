@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
-from .registry import ModelEntry, Parameter, constraint, register
+from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
 
 ELFES = 3  # model code understood by the compiled kernels
 
@@ -112,8 +112,10 @@ class ElfesModel:
             raise ParameterError(f"half_beam must lie in (0, 180] degrees (got {self.half_beam})")
         if not self.epsilon > 0.0:
             raise ParameterError(f"epsilon must be > 0 cells (got {self.epsilon})")
+        check_length("epsilon", self.epsilon)
         if not self.r_min >= 0.0:
             raise ParameterError(f"r_min must be >= 0 cells (got {self.r_min})")
+        check_length("r_min", self.r_min)
         for key in ("empty_weight", "occupied_weight"):
             value = getattr(self, key)
             if not 0.0 < value < 1.0:
@@ -156,7 +158,9 @@ ENTRY = register(ModelEntry(
     constraints=(
         constraint("0 < half_beam <= 180", "half_beam", lambda v: (v["half_beam"] > 0) & (v["half_beam"] <= 180)),
         constraint("epsilon > 0", "epsilon", lambda v: v["epsilon"] > 0),
+        length_constraint("epsilon"),
         constraint("r_min >= 0", "r_min", lambda v: v["r_min"] >= 0),
+        length_constraint("r_min"),
         constraint("0 < empty_weight < 1", "empty_weight",
                    lambda v: (v["empty_weight"] > 0) & (v["empty_weight"] < 1)),
         constraint("0 < occupied_weight < 1", "occupied_weight",

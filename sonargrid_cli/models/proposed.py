@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
-from .registry import EPS, ModelEntry, Parameter, constraint, register
+from .registry import EPS, ModelEntry, Parameter, check_length, constraint, length_constraint, register
 
 PROPOSED = 1  # model code understood by the compiled kernels
 # Slack on the constraints between parameters, so that a tie such as p4 = "0.5 + p2"
@@ -93,6 +93,7 @@ class ParameterizedModel:
             raise ParameterError(f"p1 must not exceed 0.5 - p2 = {0.5 - self.p2:g} (got {self.p1})")
         if not self.p3 > 0.0:
             raise ParameterError(f"p3 must be > 0 cells (got {self.p3})")
+        check_length("p3", self.p3)
         if not 0.5 < self.p4 < 1.0:
             raise ParameterError(f"p4 must lie in (0.5, 1) (got {self.p4})")
         if self.p4 < 0.5 + self.p2 - TIE_TOLERANCE:
@@ -143,6 +144,7 @@ ENTRY = register(ModelEntry(
         constraint("0 < p1 < 0.5", "p1", lambda v: (v["p1"] > 0) & (v["p1"] < 0.5)),
         constraint("0 <= p2 < 0.5", "p2", lambda v: (v["p2"] >= 0) & (v["p2"] < 0.5)),
         constraint("p3 > 0", "p3", lambda v: v["p3"] > 0),
+        length_constraint("p3"),
         constraint("0.5 < p4 < 1", "p4", lambda v: (v["p4"] > 0.5) & (v["p4"] < 1)),
         constraint("0 < p5 <= 180", "p5", lambda v: (v["p5"] > 0) & (v["p5"] <= 180)),
         constraint("p1 <= 0.5 - p2", "p1 p2", lambda v: v["p1"] <= 0.5 - v["p2"] + EPS),

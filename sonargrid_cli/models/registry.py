@@ -25,12 +25,33 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from ..errors import ParameterError
+from ..geometry.grid import MAX_CELLS, MAX_COORDINATE_M
 
 #: Slack on non-strict cross-parameter inequalities (float round-off of ties).
 EPS = 1e-12
 #: Facts a parameter can take from the log and grid when left out: ``max_range`` is the
 #: log's maximum range in cells, ``resolution`` the grid's metres per cell.
 LOG_FACTS = ("max_range", "resolution")
+#: The longest length a model parameter may have, cells: the diagonal of the largest square
+#: grid (MAX_CELLS cells, 7,071 a side), 1 km at the default 0.1 m. No cell of a map lies
+#: further from a sensor, so a longer Region 1 or range means nothing (and 1e20 cells
+#: overflows the cone table's arithmetic).
+MAX_LENGTH_CELLS = float(round((2 * MAX_CELLS) ** 0.5))
+#: The longest length a model parameter in metres may have: no pose or echo lies further.
+MAX_LENGTH_M = float(MAX_COORDINATE_M)
+
+
+def check_length(name: str, value: float, unit: str = "cells") -> None:
+    """Refuse a length parameter beyond :data:`MAX_LENGTH_CELLS` (or :data:`MAX_LENGTH_M`) in one line."""
+    limit = MAX_LENGTH_CELLS if unit == "cells" else MAX_LENGTH_M
+    if value > limit:
+        raise ParameterError(f"{name} must be at most {limit:g} {unit}: no grid reaches further (got {value:g})")
+
+
+def length_constraint(name: str, unit: str = "cells") -> "Constraint":
+    """The sweep's constraint of :func:`check_length`."""
+    limit = MAX_LENGTH_CELLS if unit == "cells" else MAX_LENGTH_M
+    return constraint(f"{name} <= {limit:g} {unit}", name, lambda v: v[name] <= limit)
 
 
 @dataclass(frozen=True)

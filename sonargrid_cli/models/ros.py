@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
-from .registry import ModelEntry, Parameter, constraint, register
+from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
 
 ROS = 4  # model code understood by the compiled kernels
 
@@ -110,10 +110,12 @@ class RosRangeModel:
             raise ParameterError(f"max_angle must lie in (0, 180] degrees (got {self.max_angle})")
         if not self.phi_v >= 0.0:
             raise ParameterError(f"phi_v must be >= 0 metres (got {self.phi_v})")
+        check_length("phi_v", self.phi_v, "m")
         if not 0.0 < self.resolution <= 0.5:
             raise ParameterError(f"resolution must lie in (0, 0.5] metres per cell (got {self.resolution})")
         if not self.max_range > 0.0:
             raise ParameterError(f"max_range must be > 0 cells (got {self.max_range})")
+        check_length("max_range", self.max_range)
 
     @property
     def cone_deg(self) -> float:
@@ -151,9 +153,11 @@ ENTRY = register(ModelEntry(
     constraints=(
         constraint("0 < max_angle <= 180", "max_angle", lambda v: (v["max_angle"] > 0) & (v["max_angle"] <= 180)),
         constraint("phi_v >= 0", "phi_v", lambda v: v["phi_v"] >= 0),
+        length_constraint("phi_v", "m"),
         constraint("0 < resolution <= 0.5", "resolution",
                    lambda v: (v["resolution"] > 0) & (v["resolution"] <= 0.5)),
         constraint("max_range > 0", "max_range", lambda v: v["max_range"] > 0),
+        length_constraint("max_range"),
     ),
     extent=lambda v: (v["max_angle"], v["resolution"] * v["max_range"]), reading=kernel_reading, cell=kernel_cell,
     builtin=True,

@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
-from .registry import ModelEntry, Parameter, constraint, register
+from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
 
 STANDARD = 2  # model code understood by the compiled kernels
 
@@ -82,10 +82,12 @@ class StandardModel:
             raise ParameterError(f"beta must lie in (0, 180] degrees (got {self.beta})")
         if not self.tolerance > 0.0:
             raise ParameterError(f"tolerance must be > 0 cells (got {self.tolerance})")
+        check_length("tolerance", self.tolerance)
         if not 0.0 < self.max_occupied < 1.0:
             raise ParameterError(f"max_occupied must lie in (0, 1) (got {self.max_occupied})")
         if not self.max_range > 0.0:
             raise ParameterError(f"max_range must be > 0 cells (got {self.max_range})")
+        check_length("max_range", self.max_range)
 
     @property
     def cone_deg(self) -> float:
@@ -128,9 +130,11 @@ ENTRY = register(ModelEntry(
     constraints=(
         constraint("0 < beta <= 180", "beta", lambda v: (v["beta"] > 0) & (v["beta"] <= 180)),
         constraint("tolerance > 0", "tolerance", lambda v: v["tolerance"] > 0),
+        length_constraint("tolerance"),
         constraint("0 < max_occupied < 1", "max_occupied",
                    lambda v: (v["max_occupied"] > 0) & (v["max_occupied"] < 1)),
         constraint("max_range > 0", "max_range", lambda v: v["max_range"] > 0),
+        length_constraint("max_range"),
     ),
     extent=lambda v: (v["beta"], v["tolerance"]), reading=kernel_reading, cell=kernel_cell, builtin=True,
 ))

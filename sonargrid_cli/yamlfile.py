@@ -1,13 +1,16 @@
 """Reading the project's YAML files (sweep configs, robots, worlds, drives) safely, with lines.
 
 Every YAML file a user gives goes through :func:`load_yaml`: a bounded read of a regular
-file, aliases refused when they would expand beyond a small bound (a "billion laughs"
-document is under 1 KB) or refer to themselves, duplicate keys refused with their line,
-and the 1-based line of every key and list item kept for error messages.
+file, control characters (NUL...) refused with their line, aliases refused when their
+expansions would add more than MAX_YAML_NODES nodes (a "billion laughs" document is under
+1 KB) or refer to themselves, duplicate keys refused with their line, and the 1-based line
+of every key and list item kept for error messages. A number with an exponent and no dot
+(``1e6``, ``4e0``) is a float, as in YAML 1.2 (YAML 1.1 reads it as a string).
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,7 +19,20 @@ import yaml
 from .errors import InputError
 
 MAX_YAML_BYTES = 4 * 1024 * 1024  # the project's YAML files are a few KB
-MAX_YAML_NODES = 100_000  # nodes after alias expansion: far above any real file, far below a bomb
+MAX_YAML_NODES = 100_000  # nodes added by expanding aliases: far above any real file, far below a bomb
+
+
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading ``1e6`` and ``4e0`` as floats (YAML 1.1 would give strings)."""
+
+
+_Loader.add_implicit_resolver(  # copies SafeLoader's resolvers first: SafeLoader itself is unchanged
+    "tag:yaml.org,2002:float",
+    re.compile(r"^(?:[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+|[-+]?\.[0-9][0-9_]*[eE][-+]?[0-9]+)$"),
+    list("-+0123456789."))
+
+#: What PyYAML's reader refuses: control characters other than tab, LF and CR, and the like.
+_NON_PRINTABLE = yaml.reader.Reader.NON_PRINTABLE
 
 Key = tuple  # a key path: ("parameters", "p2", "step") or ("segments", 3)
 
@@ -89,12 +105,20 @@ def read_text_bounded(path: str | Path, what: str, limit: int = MAX_YAML_BYTES) 
         raise InputError(path, f"not UTF-8 text: not a {what} file") from None
 
 
-def _walk(node: yaml.Node, key: Key, lines: dict, path, budget: list[int], active: set[int]) -> None:
-    """Record lines, refuse duplicate keys, and count nodes as aliases expand them."""
-    budget[0] -= 1
-    if budget[0] < 0:
-        raise InputError(path, f"YAML aliases expand to more than {MAX_YAML_NODES} nodes; refused",
-                         node.start_mark.line + 1)
+def _walk(node: yaml.Node, key: Key, lines: dict, path, budget: list[int], active: set[int],
+          seen_nodes: set[int]) -> None:
+    """Record lines, refuse duplicate keys, and count the nodes aliases add as they expand.
+
+    A node met a second time is reached through an alias; only such visits count
+    against the budget, so a large file without aliases is not taken for a bomb.
+    """
+    if id(node) in seen_nodes:
+        budget[0] -= 1
+        if budget[0] < 0:
+            raise InputError(path, f"YAML aliases expand to more than {MAX_YAML_NODES} nodes; refused",
+                             node.start_mark.line + 1)
+    else:
+        seen_nodes.add(id(node))
     if isinstance(node, yaml.ScalarNode):
         return
     if id(node) in active:
@@ -110,23 +134,30 @@ def _walk(node: yaml.Node, key: Key, lines: dict, path, budget: list[int], activ
                     raise InputError(path, f"{dotted(key + (k,))}: duplicate key", line)
                 seen.add(k)
                 lines.setdefault(key + (k,), line)
-            _walk(knode, key, {}, path, budget, active)
-            _walk(vnode, key + (k,), lines, path, budget, active)
+            _walk(knode, key, {}, path, budget, active, seen_nodes)
+            _walk(vnode, key + (k,), lines, path, budget, active, seen_nodes)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
             lines.setdefault(key + (i,), item.start_mark.line + 1)
-            _walk(item, key + (i,), lines, path, budget, active)
+            _walk(item, key + (i,), lines, path, budget, active, seen_nodes)
     active.discard(id(node))
 
 
 def parse_yaml(text: str, path: str | Path | None = None) -> YamlDocument:
     """Parse YAML ``text`` (safe tags only) into a :class:`YamlDocument`, checked as above."""
-    loader = yaml.SafeLoader(text)
+    bad = _NON_PRINTABLE.search(text)
+    if bad is not None:
+        at = bad.start()
+        line = text.count("\n", 0, at) + 1
+        column = at - (text.rfind("\n", 0, at) + 1) + 1
+        raise InputError(path, f"control character U+{ord(bad.group()):04X} at column {column}: "
+                         "not allowed in a YAML file", line)
+    loader = _Loader(text)
     try:
         node = loader.get_single_node()
         lines: dict = {}
         if node is not None:
-            _walk(node, (), lines, path, [MAX_YAML_NODES], set())
+            _walk(node, (), lines, path, [MAX_YAML_NODES], set(), set())
         data = None if node is None else loader.construct_document(node)
     except yaml.YAMLError as exc:
         problem, line = describe_yaml_error(exc)

@@ -73,3 +73,72 @@ def test_the_longest_length_is_accepted_and_its_table_fits():
     offsets, cell, r, alpha = build_cone_table(ones, ones, np.zeros(n), np.full(n, MAX_LENGTH_CELLS + 10.0),
                                                15.0, 10, 10)
     assert offsets[-1] == cell.size and cell.size <= n * 100
+
+
+# --------------------------------------------------------------------------- 3: control characters in YAML
+
+def _loaders():
+    from sonargrid_cli.imports.table_spec import load_table_spec
+    from sonargrid_cli.logs.robots import load_robot
+    from sonargrid_cli.sim.drive import load_drive
+    from sonargrid_cli.sim.world import load_world
+    from sonargrid_cli.study.config import load_study
+    from sonargrid_cli.sweep.config import load_config
+
+    return [load_config, load_study, load_world, load_drive, load_table_spec, load_robot]
+
+
+@pytest.mark.parametrize("loader", range(6))
+@pytest.mark.parametrize("char", ["\x00", "\x07", "\x1b"])
+def test_a_control_character_in_any_yaml_file_is_one_line_with_its_line(tmp_path, loader, char):
+    path = tmp_path / "c.yaml"
+    path.write_bytes(f"# a comment\nname: x{char}\n".encode())
+    with pytest.raises(InputError) as info:
+        _loaders()[loader](path)
+    text = str(info.value)
+    assert text.startswith(f"{path}:2: control character U+{ord(char):04X} at column 8"), text
+    assert "\n" not in text
+
+
+def test_a_nul_in_a_sweep_config_dry_run_and_a_log_header_and_a_run_config(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_bytes(b"name: x\x00\n")
+    one_line_error(run_cli("sweep", path, "--dry-run"), f"{path}:1: control character U+0000")
+    log = tmp_path / "bad.sonarlog"
+    log.write_bytes(b"# sonargrid-log: 1\n# robot: x\x00\n")
+    one_line_error(run_cli("map", log), f"{log}:2: control character U+0000")
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "manifest.json").write_text("{}")
+    (run / "config.yaml").write_bytes(b"name: \x00\n")
+    from sonargrid_cli.report.run import open_run
+
+    with pytest.raises(InputError, match="config.yaml:1: control character U"):
+        open_run(run)
+
+
+# --------------------------------------------------------------------------- 4: only aliases count
+
+def test_a_large_file_without_aliases_is_not_an_alias_bomb(tmp_path):
+    from sonargrid_cli.yamlfile import MAX_YAML_NODES, parse_yaml
+
+    seeds = "seeds: [" + ", ".join(map(str, range(100_000))) + "]\n"
+    assert len(parse_yaml(seeds).data["seeds"]) == 100_000  # 100,002 nodes, none of them an alias's
+    bomb = "a: &a [" + ", ".join(["x"] * 10) + "]\n" + "".join(
+        f"{c}: &{c} [" + ", ".join([f"*{p}"] * 10) + "]\n" for p, c in zip("abcd", "bcde"))
+    with pytest.raises(InputError, match=f"aliases expand to more than {MAX_YAML_NODES} nodes"):
+        parse_yaml(bomb)
+
+
+# --------------------------------------------------------------------------- 16: 1e6 is a number
+
+def test_exponents_without_a_dot_are_numbers_in_every_yaml_file(tmp_path):
+    from sonargrid_cli.sim.drive import load_drive
+    from sonargrid_cli.yamlfile import parse_yaml
+
+    assert parse_yaml("a: 4e0\nb: 1e6\nc: -2E-3\nd: 1e\n").data == {"a": 4.0, "b": 1e6, "c": -2e-3, "d": "1e"}
+    drive = write(tmp_path, "d.yaml", """
+        segments:
+          - {forward_mm: 1e3, speed_mm_s: 2e2}
+        """)
+    assert load_drive(drive) is not None

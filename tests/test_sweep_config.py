@@ -282,7 +282,7 @@ ERROR_CASES = [
     (BASE + "  p2: []\n", "sweep.yaml:8: parameters.p2: empty list"),
     (BASE + "  p2: [0.1, 0.1]\n", "parameters.p2[1]: duplicate value"),
     (BASE + "  p2: [0.1, abc]\n", "parameters.p2[1]: must be a number, got a string 'abc'"),
-    (BASE + "  p2: {min: 1e-3, max: 0.2, step: 0.05}\n", "parameters.p2.min: must be a number, got a string '1e-3' (YAML 1.1"),
+    (BASE + "  p2: {min: '1e-3', max: 0.2, step: 0.05}\n", "parameters.p2.min: must be a number, got a string '1e-3' (a quoted number"),
     (BASE + "  p2: true\n", "sweep.yaml:8: parameters.p2: must be a number, got a boolean True"),
     (BASE + "grid:\n  resolution: fine\n", "sweep.yaml:9: grid.resolution: must be a number"),
     (BASE + "grid:\n  resolution: 0\n", "sweep.yaml:9: grid.resolution: must be > 0"),

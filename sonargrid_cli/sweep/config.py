@@ -410,7 +410,7 @@ def _number(ctx: _Ctx, key: Key, v: Any) -> float:
         if isinstance(v, str):
             try:
                 float(v)
-                hint = " (YAML 1.1 reads exponents without a dot, like 1e-3, as strings: write 1.0e-3)"
+                hint = " (a quoted number: write it without quotes)"
             except ValueError:
                 pass
         raise ctx.error(key, f"must be a number, got {_type_name(v)} {_short(v)}{hint}")

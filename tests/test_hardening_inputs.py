@@ -142,3 +142,33 @@ def test_exponents_without_a_dot_are_numbers_in_every_yaml_file(tmp_path):
           - {forward_mm: 1e3, speed_mm_s: 2e2}
         """)
     assert load_drive(drive) is not None
+
+
+# --------------------------------------------------------------------------- 8: drives of astronomical duration
+
+@pytest.mark.parametrize("segments,words", [
+    ("[{turn_deg: 1.0e+12, rate_deg_s: 30}]", ["d.yaml:2: segments[0]: the drive would last", "turn segment"]),
+    ("[{goto: [3.0, 1.5], speed_mm_s: 1.0e-9}]", ["d.yaml:2: segments[0]:", "goto segment", "3600 s"]),
+    ("[{forward_mm: 1.0e+300, speed_mm_s: 200}]", ["d.yaml:2: segments[0]:", "forward segment"]),
+    ("[{pause_s: 1.0}, {forward_mm: 1.0e+300, speed_mm_s: 1.0e+300}]", ["segments[1]: this forward segment",
+                                                                        "beyond 10000 m"]),
+    ("[{pause_s: 1000}, {pause_s: 1000}]\nrepeat: 2", ["segments[1]:", "(repeat 2 of 2)", "3600 s"]),
+])
+def test_a_drive_beyond_the_longest_is_refused_naming_its_segment(tmp_path, segments, words):
+    from sonargrid_cli.sim.drive import load_drive
+
+    path = tmp_path / "d.yaml"
+    path.write_text(f"name: d\nsegments: {segments}\n")
+    with pytest.raises(InputError) as info:
+        load_drive(path)
+    for w in words:
+        assert w in str(info.value), str(info.value)
+
+
+def test_a_drive_repeated_a_billion_times_is_refused_before_the_work(tmp_path):
+    from sonargrid_cli.sim.drive import load_drive
+
+    path = tmp_path / "d.yaml"
+    path.write_text("repeat: 1000000000\nsegments: [{pause_s: 1.0e-9}]\n")
+    with pytest.raises(InputError, match=r"d.yaml:1: repeat: 1000000000 x 1 segments is more than 100,000"):
+        load_drive(path)

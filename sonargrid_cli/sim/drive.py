@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
+from ..geometry.grid import MAX_COORDINATE_M
 from ..geometry.se2 import check_pose
 from ..yamlfile import YamlDocument, load_yaml
 from .path import advance
@@ -34,6 +35,11 @@ from .path import advance
 GOTO_SPEED_MM_S = 200.0  # default speed of a goto: the paper's 200 mm/s
 GOTO_RATE_DEG_S = 36.0  # default turn rate of a goto: the U-turns' 36 deg/s
 _NO_MOTION = 1e-9  # turns (rad) and distances (m) below this are dropped from a goto
+#: The longest drive, seconds (12 times the bundled ~5-minute drives; 90,000 firings at 40 ms):
+#: a longer one is refused before anything is simulated or sent to a robot.
+MAX_DRIVE_S = 3600.0
+#: The most segments a drive may have once its ``repeat`` is unrolled.
+MAX_DRIVE_SEGMENTS = 100_000
 
 
 @dataclass(frozen=True)
@@ -155,16 +161,28 @@ def drive_from_dict(doc, path: str | Path | None = None) -> Drive:
     segments = data.get("segments")
     if not isinstance(segments, list) or not segments:
         raise doc.error(("segments",), "expected a non-empty list")
+    if repeat * len(segments) > MAX_DRIVE_SEGMENTS:
+        raise doc.error(("repeat",), f"{repeat} x {len(segments)} segments is more than {MAX_DRIVE_SEGMENTS:,} "
+                        "segments to drive")
     kinds = [_kind(s, ("segments", i), doc) for i, s in enumerate(segments)]
     commands: list[VelocityCommand] = []
     segment_of: list[int] = []
     ideal = (pose[0], pose[1], math.radians(pose[2]))
-    for _ in range(repeat):
+    total_s = 0.0
+    for n in range(repeat):
         for i, (seg, kind) in enumerate(zip(segments, kinds)):
             for c in _segment(seg, kind, ("segments", i), doc, ideal):
+                total_s += c.duration_s
+                where = f" (repeat {n + 1} of {repeat})" if repeat > 1 else ""
+                if total_s > MAX_DRIVE_S:
+                    raise doc.error(("segments", i), f"the drive would last {total_s:.4g} s by this {kind} "
+                                    f"segment{where}: more than {MAX_DRIVE_S:g} s, the longest drive")
                 commands.append(c)
                 segment_of.append(i)
                 ideal = advance(ideal, c.v_mm_s / 1000, math.radians(c.w_deg_s), c.duration_s)
+                if max(abs(ideal[0]), abs(ideal[1])) > MAX_COORDINATE_M:
+                    raise doc.error(("segments", i), f"this {kind} segment{where} drives the robot beyond "
+                                    f"{MAX_COORDINATE_M:g} m of the origin")
     if not commands:
         raise doc.error(("segments",), "the robot never moves: every goto is to where it already is")
     return Drive(

@@ -172,3 +172,50 @@ def test_a_drive_repeated_a_billion_times_is_refused_before_the_work(tmp_path):
     path.write_text("repeat: 1000000000\nsegments: [{pause_s: 1.0e-9}]\n")
     with pytest.raises(InputError, match=r"d.yaml:1: repeat: 1000000000 x 1 segments is more than 100,000"):
         load_drive(path)
+
+
+# --------------------------------------------------------------------------- 9, 13: worlds and faults
+
+@pytest.mark.parametrize("walls,words", [
+    ("[{from: [1.0e+300, 0], to: [1, 0]}]", ["w.yaml:2: walls[0].from[0]: 1e+300 m is beyond 10000 m"]),
+    ("[{points: [[0, 0], [0, -20000]]}]", ["walls[0].points[1][1]: -20000 m is beyond"]),
+])
+def test_a_world_point_beyond_the_largest_world_is_refused_naming_its_key(tmp_path, walls, words):
+    from sonargrid_cli.sim.world import load_world
+
+    path = tmp_path / "w.yaml"
+    path.write_text(f"name: w\nwalls: {walls}\n")
+    with pytest.raises(InputError) as info:
+        load_world(path)
+    for w in words:
+        assert w in str(info.value), str(info.value)
+
+
+def test_simulate_names_the_wall_point_not_the_grid(tmp_path):
+    path = tmp_path / "w.yaml"
+    path.write_text("walls: [{from: [1.0e+300, 0], to: [1, 0]}]\n")
+    one_line_error(run_cli("simulate", path, "--out", tmp_path / "out"), "walls[0].from[0]", "beyond")
+
+
+@pytest.mark.parametrize("material", ["{reflectivity: 2}", "{reflectivity: 1.01}", "{reflectivity: 0}"])
+def test_a_reflectivity_outside_its_physical_range_is_refused(tmp_path, material):
+    from sonargrid_cli.sim.world import load_world
+
+    path = tmp_path / "w.yaml"
+    path.write_text(f"materials:\n  odd: {material}\nwalls: [{{from: [0, 0], to: [1, 0], material: odd}}]\n")
+    with pytest.raises(InputError, match=r"w.yaml:2: materials.odd.reflectivity: must lie in \(0, 1\]"):
+        load_world(path)
+    path.write_text(f"walls: [{{from: [0, 0], to: [1, 0], material: {material}}}]\n")
+    with pytest.raises(InputError, match=r"walls\[0\].material.reflectivity: must lie in \(0, 1\]"):
+        load_world(path)
+
+
+def test_a_repeated_fault_is_refused():
+    from sonargrid_cli.robot.faults import parse_faults
+
+    with pytest.raises(ParameterError, match="fault corrupt is given twice"):
+        parse_faults("corrupt=0.1,corrupt=0.2")
+    assert parse_faults("corrupt=0.1,drop=0.2").drop == 0.2
+    one_line_error(run_cli("sim-robot", "--tcp", "127.0.0.1:0", "--max-time", "0.5", "--faults",
+                           "corrupt=0.1,corrupt=0.2"),
+                   "fault corrupt is given twice")

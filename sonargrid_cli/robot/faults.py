@@ -76,6 +76,8 @@ def parse_faults(text: str | None) -> FaultSpec:
         key = key.strip()
         if not sep or key not in known:
             raise ParameterError(f"unknown fault {item.strip()!r} (use {', '.join(k + '=...' for k in known)})")
+        if key in values:
+            raise ParameterError(f"fault {key} is given twice ({key}={values[key]:g} and {item.strip()}): give it once")
         try:
             values[key] = float(value)
         except ValueError:

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..geometry.grid import MAX_COORDINATE_M
 from ..geometry.se2 import in_frame
 from ..yamlfile import YamlDocument, load_yaml
 
@@ -113,7 +114,12 @@ def _number(value, key, doc: YamlDocument) -> float:
 def _point(value, key, doc: YamlDocument) -> tuple[float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise doc.error(key, f"expected [x, y] in metres, got {value!r}")
-    return (_number(value[0], key + (0,), doc), _number(value[1], key + (1,), doc))
+    point = (_number(value[0], key + (0,), doc), _number(value[1], key + (1,), doc))
+    for j, v in enumerate(point):
+        if abs(v) > MAX_COORDINATE_M:
+            raise doc.error(key + (j,), f"{v:g} m is beyond {MAX_COORDINATE_M:g} m of the origin, "
+                            "the largest world")
+    return point
 
 
 def _material(mdoc, key, doc: YamlDocument, base: Material = Material()) -> Material:
@@ -134,8 +140,9 @@ def _material(mdoc, key, doc: YamlDocument, base: Material = Material()) -> Mate
             values[name] = None
         else:
             values[name] = _number(value, at, doc)
-    if values.get("reflectivity", base.reflectivity) <= 0:
-        raise doc.error(key + ("reflectivity",), "must be > 0")
+    reflectivity = values.get("reflectivity", base.reflectivity)
+    if not 0 < reflectivity <= 1:  # a reflection coefficient: a wall returns at most what it receives
+        raise doc.error(key + ("reflectivity",), f"must lie in (0, 1] (1.0 hard, 0.3 curtain; got {reflectivity:g})")
     if values.get("roughness_mm", base.roughness_mm) < 0:
         raise doc.error(key + ("roughness_mm",), "must be >= 0")
     return replace(base, **values)

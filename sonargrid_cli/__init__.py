@@ -9,6 +9,10 @@ logs; ``cli`` is the thin command-line layer.
 
 __version__ = "0.1.0"
 
+from . import _early_sigterm  # noqa: E402
+
+_early_sigterm.install()  # before numba's import: a SIGTERM in it is noted, not fatal (``sonargrid sweep`` only)
+
 from . import compiled_cache as _compiled_cache  # noqa: E402
 
 _compiled_cache.configure()  # before any compiled function is defined

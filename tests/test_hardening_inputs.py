@@ -219,3 +219,79 @@ def test_a_repeated_fault_is_refused():
     one_line_error(run_cli("sim-robot", "--tcp", "127.0.0.1:0", "--max-time", "0.5", "--faults",
                            "corrupt=0.1,corrupt=0.2"),
                    "fault corrupt is given twice")
+
+
+# --------------------------------------------------------------------------- 15: dry run's grid, study seeds
+
+def test_dry_run_refuses_the_fitted_grid_the_run_refuses(tmp_path):
+    data = Path(__file__).resolve().parents[1] / "configs" / "data" / "paper-room"
+    path = write(tmp_path, "c.yaml", f"""
+        name: t
+        logs: {{a: {data / 'run-1.sonarlog'}}}
+        grid: {{resolution: 0.001}}
+        model: proposed
+        parameters: {{p5: [10, 20]}}
+        """)
+    one_line_error(run_cli("sweep", path, "--dry-run"), f"{path}: grid.resolution: grid of", "too large")
+
+
+@pytest.mark.parametrize("seeds,words", [
+    ("[1, " + "9" * 400 + "]", ["s.yaml:3: seeds[1]: must be a whole number in 0..9223372036854775807",
+                                "(400 characters)"]),
+    ("[1, -2]", ["seeds[1]: must be a whole number in 0.."]),
+    ("[1, 2, 1]", ["seeds: must be a list of distinct whole numbers: 1 is given twice"]),
+])
+def test_study_seeds_are_bounded(tmp_path, seeds, words):
+    from sonargrid_cli.resources import CONFIGS_DIR
+    from sonargrid_cli.study.config import load_study
+
+    path = tmp_path / "s.yaml"
+    path.write_text(f"worlds:\n  - {{world: {CONFIGS_DIR / 'worlds/paper-room.yaml'}, "
+                    f"drive: {CONFIGS_DIR / 'drives/uturn.yaml'}}}\nseeds: {seeds}\n"
+                    f"sweep: {CONFIGS_DIR / 'smoke.yaml'}\n")
+    with pytest.raises(InputError) as info:
+        load_study(path)
+    text = str(info.value)
+    assert len(text) < 300, text
+    for w in words:
+        assert w in text, text
+
+
+# --------------------------------------------------------------------------- 17: SIGTERM early in a sweep
+
+@pytest.mark.parametrize("delay_s", [0.4, 2.0])
+def test_sigterm_early_in_a_sweep_is_an_interrupt_exit_130(tmp_path, delay_s):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from sonargrid_cli.resources import CONFIGS_DIR
+
+    log = open(tmp_path / "stderr", "wb")
+    proc = subprocess.Popen([sys.executable, "-m", "sonargrid_cli", "sweep", str(CONFIGS_DIR / "smoke.yaml"),
+                             "--out", str(tmp_path / "run"), "-q", "--jobs", "1"],
+                            stdout=subprocess.DEVNULL, stderr=log, start_new_session=True,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"))
+    log.close()
+    try:
+        time.sleep(delay_s)  # 0.4 s: still importing the package (numba), before any sweep code runs
+        proc.send_signal(signal.SIGTERM)
+        code = proc.wait(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    stderr = (tmp_path / "stderr").read_text()
+    assert code == 130, (code, stderr)
+    assert "interrupted" in stderr and "Traceback" not in stderr, stderr
+
+
+def test_only_the_sweep_command_notes_an_early_sigterm():
+    from sonargrid_cli._early_sigterm import is_sweep_command
+
+    assert is_sweep_command(["/venv/bin/sonargrid", "sweep", "c.yaml"])
+    assert is_sweep_command(["-m", "sweep"], ["python", "-m", "sonargrid_cli", "sweep"])
+    assert not is_sweep_command(["/venv/bin/sonargrid", "map", "x.sonarlog"])
+    assert not is_sweep_command(["-m", "sweep"], ["python", "-m", "other", "sweep"])
+    assert not is_sweep_command(["script.py", "sweep"])

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
 from pathlib import Path
 
 import click
+
+from .. import _early_sigterm
 
 from ..resources import CONFIGS_DIR, find_config
 from .common import one_line_errors
@@ -31,6 +35,28 @@ def _scheduler(ctx, param, value):
         return None if value is None else check_scheduler(value)
     except ValueError as exc:
         raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _sigterm_from_the_start():
+    """SIGTERM as Ctrl-C from the command's first line (the run installs its own later), and
+    a SIGTERM noted while the package was imported (``_early_sigterm``) acted on now."""
+    try:
+        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        if _early_sigterm.received:
+            _early_sigterm.received = False
+            raise KeyboardInterrupt
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous if previous is not _early_sigterm._note else signal.SIG_DFL)
 
 
 @click.command("sweep")
@@ -66,10 +92,22 @@ def sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_s
       sonargrid sweep paper --jobs 2 --save-maps
       sonargrid sweep paper --backend dask --scheduler tcp://10.0.0.5:8786
     """
+    try:
+        with _sigterm_from_the_start():
+            _sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_size, quiet)
+    except KeyboardInterrupt:  # stopped before the run was opened: nothing to report but how to go on
+        click.echo(INTERRUPTED, err=True)
+        raise SystemExit(EXIT_INTERRUPTED) from None
+
+
+def _sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_size, quiet):
     from ..sweep import load_config, run_sweep
 
     cfg = load_config(find_config(config, "config") if config else DEFAULT_CONFIG)
     if dry_run:
+        from ..sweep.runner import check_grid
+
+        check_grid(cfg)  # the run's own check: a fitted grid over the limit is refused here too
         points = cfg.points()
         for run in cfg.runs:
             click.echo(f"{cfg.source}: {run.model} model, {run.fusion_label} fusion, "

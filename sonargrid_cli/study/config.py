@@ -13,6 +13,13 @@ from ..yamlfile import YamlDocument, load_yaml
 TOP_KEYS = ("name", "worlds", "seeds", "sweep", "robot", "jobs")
 _NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 MAX_CASES = 1000
+MAX_SEED = 2**63 - 1  # 19 digits: the case's directory name (seed-<k>) stays short
+
+
+def _short(v, limit: int = 40) -> str:
+    """``repr(v)`` cut to ``limit`` characters for a message (a 400-digit seed, a long list)."""
+    text = repr(v)
+    return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(text)} characters)"
 
 
 @dataclass(frozen=True)
@@ -86,9 +93,15 @@ def parse_study(doc: YamlDocument) -> StudyConfig:
         names.add(wname)
         entries.append((wname, world, drive))
     seeds = data.get("seeds", [1, 2, 3])
-    if not isinstance(seeds, list) or not seeds or any(
-            isinstance(s, bool) or not isinstance(s, int) or s < 0 for s in seeds) or len(set(seeds)) != len(seeds):
-        raise doc.error(("seeds",), f"must be a list of distinct whole numbers >= 0, got {seeds!r}")
+    if not isinstance(seeds, list) or not seeds:
+        raise doc.error(("seeds",), f"must be a list of distinct whole numbers in 0..{MAX_SEED}, got {_short(seeds)}")
+    for i, s in enumerate(seeds):
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED:
+            raise doc.error(("seeds", i), f"must be a whole number in 0..{MAX_SEED} (a seed names the case's "
+                            f"directory), got {_short(s)}")
+    if len(set(seeds)) != len(seeds):
+        twice = next(s for i, s in enumerate(seeds) if s in seeds[:i])
+        raise doc.error(("seeds",), f"must be a list of distinct whole numbers: {twice} is given twice")
     if len(entries) * len(seeds) > MAX_CASES:
         raise doc.error(("seeds",), f"{len(entries) * len(seeds)} cases: at most {MAX_CASES}")
     if "sweep" not in data:

@@ -295,3 +295,12 @@ def test_only_the_sweep_command_notes_an_early_sigterm():
     assert not is_sweep_command(["/venv/bin/sonargrid", "map", "x.sonarlog"])
     assert not is_sweep_command(["-m", "sweep"], ["python", "-m", "other", "sweep"])
     assert not is_sweep_command(["script.py", "sweep"])
+
+
+def test_motion_refuses_commands_beyond_the_longest_drive_before_the_work():
+    from sonargrid_cli.sim.drive import VelocityCommand
+    from sonargrid_cli.sim.motion import Calibration, OdometryNoise, simulate_motion
+
+    commands = [VelocityCommand(0.0, 30.0, 1.0e12 / 30.0)]  # as the drive file {turn_deg: 1e12, rate_deg_s: 30}
+    with pytest.raises(ParameterError, match="more than 3600 s, the longest drive"):
+        simulate_motion(commands, np.array([0.0]), OdometryNoise(), Calibration(), np.random.default_rng(0))

@@ -141,7 +141,15 @@ def test_exponents_without_a_dot_are_numbers_in_every_yaml_file(tmp_path):
         segments:
           - {forward_mm: 1e3, speed_mm_s: 2e2}
         """)
-    assert load_drive(drive) is not None
+    assert load_drive(drive).duration_s == pytest.approx(5.0)
+    from sonargrid_cli.sim.world import load_world
+
+    world = write(tmp_path, "w.yaml", """
+        walls:
+          - {from: [0, 0], to: [4e0, 0], material: {reflectivity: 5e-1}}
+        """)
+    wall = load_world(world).walls[0]
+    assert wall.end == (4.0, 0.0) and wall.material.reflectivity == 0.5
 
 
 # --------------------------------------------------------------------------- 8: drives of astronomical duration

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, ParameterError
 from .geometry import Grid, GeometryTable, build_table, fit_grid, sensor_readings
 from .logs import SonarLog
 from .fusion import rules
@@ -82,7 +82,15 @@ def max_range_cells(log: SonarLog, resolution: float) -> float:
 def model_for_log(name: str, params: dict, log: SonarLog, resolution: float):
     """Build the named model with what it takes from the log and grid filled in where left out
     (e.g. max_range in cells, the grid's resolution): the same filling as the sweep's."""
-    return make_model(name, **fill_log_facts(name, params, max_range_cells(log, resolution), resolution))
+    filled = fill_log_facts(name, params, max_range_cells(log, resolution), resolution)
+    try:
+        return make_model(name, **filled)
+    except ParameterError as exc:  # a value the user did not give: say where it came from
+        taken = [k for k in filled if k not in params and str(exc).startswith(f"{k} must")]
+        if taken:
+            raise ParameterError(f"{exc}, taken from the log and the grid's resolution {resolution:g} m: "
+                                 f"set {taken[0]} or use a coarser resolution") from None
+        raise
 
 
 def map_log(log: SonarLog, model, grid: Grid, max_range_policy: str = "drop", fusion: str = "bayes",

@@ -312,3 +312,18 @@ def test_motion_refuses_commands_beyond_the_longest_drive_before_the_work():
     commands = [VelocityCommand(0.0, 30.0, 1.0e12 / 30.0)]  # as the drive file {turn_deg: 1e12, rate_deg_s: 30}
     with pytest.raises(ParameterError, match="more than 3600 s, the longest drive"):
         simulate_motion(commands, np.array([0.0]), OdometryNoise(), Calibration(), np.random.default_rng(0))
+
+
+def test_a_max_range_taken_from_the_log_beyond_the_longest_length_says_where_it_came_from(tmp_path):
+    log = one_reading_log(tmp_path / "one.sonarlog")  # 5 m max range: 12,500 cells at 0.4 mm
+    one_line_error(run_cli("map", log, "--model", "standard", "--resolution", "0.0004"),
+                   "max_range must be at most 10000 cells", "taken from the log", "coarser resolution")
+    path = write(tmp_path, "c.yaml", f"""
+        name: t
+        logs: {{a: {log}}}
+        grid: {{resolution: 0.0004}}
+        model: standard
+        parameters: {{beta: [10, 20]}}
+        """)
+    one_line_error(run_cli("sweep", path, "--dry-run"), f"{path}: grid.resolution: max_range <= 10000 cells fails",
+                   "taken from log a")

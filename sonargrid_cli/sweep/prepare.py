@@ -87,11 +87,19 @@ def complete_points(config: SweepConfig, logs: dict[str, SonarLog], grid: Grid) 
         rows = points.index[start:start + len(run.points)]
         filled = registry.fill_log_facts(run.model, {n: 0.0 for n in run.parameter_names},
                                          max_range_cells, grid.resolution)
-        for name in registry.get(run.model).parameters:
-            if name not in run.parameter_names:
-                if name not in points.columns:
-                    points[name] = np.nan
-                points.loc[rows, name] = filled[name]
+        entry = registry.get(run.model)
+        taken = [name for name in entry.parameters if name not in run.parameter_names]
+        for name in taken:
+            if name not in points.columns:
+                points[name] = np.nan
+            points.loc[rows, name] = filled[name]
+        for c in entry.constraints:  # a value from the log and grid (max_range in cells) obeys them too
+            if set(c.names) & set(taken) and len(rows):
+                ok = np.asarray(c.test({n: points.loc[rows, n].to_numpy(dtype=float) for n in c.names}), dtype=bool)
+                if not ok.all():
+                    shown = ", ".join(f"{n}={filled[n]:g}" for n in c.names if n in taken)
+                    raise InputError(config.source, f"grid.resolution: {c.text} fails for {shown}, taken from "
+                                     f"log a at {grid.resolution:g} m per cell: use a coarser resolution or set it")
         start += len(run.points)
     return points, max_range_cells
 

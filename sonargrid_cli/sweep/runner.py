@@ -22,7 +22,7 @@ from ..errors import InputError, ParameterError, SonargridError
 from . import chunks
 from .config import SweepConfig
 from .evaluate import Task, forget_tables, run_task, task_table_dirs, warm_names, warm_up, warm_up_tasks
-from .prepare import load_logs, prepare, sweep_grid
+from .prepare import complete_points, load_logs, prepare, sweep_grid
 from .store import RunStore, RunWriteError, config_hash, file_hash, machine, now, versions
 from .watchdog import init_worker
 
@@ -188,13 +188,14 @@ def check_grid(config: SweepConfig) -> None:
     except SonargridError:
         return
     try:
-        sweep_grid(config, logs)
+        grid = sweep_grid(config, logs)
     except ParameterError as exc:
         if "too large" in str(exc):  # the grid's cell count: set by the config
             key = "grid.size" if config.grid.size is not None else "grid.resolution"
             raise InputError(config.source, f"{key}: {exc}") from None
         logs = " and ".join(str(p) for p in (config.logs.a, config.logs.b) if p is not None)
         raise InputError(logs, f"no grid can be fitted to these logs: {exc}") from None
+    complete_points(config, logs, grid)  # max_range taken from the log obeys the model's limits
 
 
 def _interrupted_in_preparation(store: RunStore, manifest: dict, config: SweepConfig,

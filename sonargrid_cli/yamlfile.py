@@ -143,8 +143,8 @@ def _walk(node: yaml.Node, key: Key, lines: dict, path, budget: list[int], activ
     active.discard(id(node))
 
 
-def parse_yaml(text: str, path: str | Path | None = None) -> YamlDocument:
-    """Parse YAML ``text`` (safe tags only) into a :class:`YamlDocument`, checked as above."""
+def check_printable(text: str, path: str | Path | None = None) -> None:
+    """Refuse a control character (NUL, ESC...) that YAML does not allow, with its line and column."""
     bad = _NON_PRINTABLE.search(text)
     if bad is not None:
         at = bad.start()
@@ -152,6 +152,11 @@ def parse_yaml(text: str, path: str | Path | None = None) -> YamlDocument:
         column = at - (text.rfind("\n", 0, at) + 1) + 1
         raise InputError(path, f"control character U+{ord(bad.group()):04X} at column {column}: "
                          "not allowed in a YAML file", line)
+
+
+def parse_yaml(text: str, path: str | Path | None = None) -> YamlDocument:
+    """Parse YAML ``text`` (safe tags only) into a :class:`YamlDocument`, checked as above."""
+    check_printable(text, path)
     loader = _Loader(text)
     try:
         node = loader.get_single_node()

@@ -106,7 +106,7 @@ def test_a_nul_in_a_sweep_config_dry_run_and_a_log_header_and_a_run_config(tmp_p
     one_line_error(run_cli("sweep", path, "--dry-run"), f"{path}:1: control character U+0000")
     log = tmp_path / "bad.sonarlog"
     log.write_bytes(b"# sonargrid-log: 1\n# robot: x\x00\n")
-    one_line_error(run_cli("map", log), f"{log}:2: control character U+0000")
+    one_line_error(run_cli("map", log), f"{log}:2: control character U+0000 at column 11")
     run = tmp_path / "run"
     run.mkdir()
     (run / "manifest.json").write_text("{}")

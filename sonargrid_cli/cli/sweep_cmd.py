@@ -9,7 +9,6 @@ from pathlib import Path
 import click
 
 from .. import _early_sigterm
-
 from ..resources import CONFIGS_DIR, find_config
 from .common import one_line_errors
 

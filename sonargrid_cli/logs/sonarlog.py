@@ -20,7 +20,7 @@ import pandas as pd
 import yaml
 
 from ..errors import InputError
-from ..yamlfile import parse_yaml
+from ..yamlfile import check_printable, parse_yaml
 
 FORMAT_VERSION = 1
 COLUMNS = ("t_s", "x_mm", "y_mm", "th_deg", "sonar", "range_mm")
@@ -138,6 +138,7 @@ def parse_log(text: str, path: str | Path | None = None) -> SonarLog:
 def _parse_header(lines: list[str], path: Path | None) -> dict:
     if not lines:
         raise InputError(path, "missing the '# '-prefixed YAML header", 1)
+    check_printable("\n".join(lines), path)  # before the "# " is cut: the column is the file's
     body = "\n".join(line[2:] if line.startswith("# ") else line[1:] for line in lines)
     doc = parse_yaml(body, path)  # duplicate keys and alias bombs refused, with their line
     header = doc.data

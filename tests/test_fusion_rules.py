@@ -13,6 +13,7 @@ from sonargrid_cli.fusion.dempster import accumulate_ds, build_ds_map, combine, 
 from sonargrid_cli.fusion.himm import build_himm_map
 from sonargrid_cli.geometry import Grid, Readings, build_table
 from sonargrid_cli.models import ParameterizedModel, StandardModel
+from sonargrid_cli.models.evaluate import specialise
 
 from .reference import proposed_p
 
@@ -196,7 +197,7 @@ def test_ds_kernel_counts_total_conflict_and_keeps_the_cell():
     masses[0, cell] = (1.0, 0.0, 0.0)
     conflict, updates, events = np.zeros((1, ROW_GRID.n_cells)), np.zeros((1, ROW_GRID.n_cells), np.int64), \
         np.zeros(1, np.int64)
-    accumulate_ds(model.code, model.params(), 15.0, 0.5, table.offsets, table.cell, table.r, table.alpha,
+    specialise(accumulate_ds, model)(model.params(), 15.0, 0.5, table.offsets, table.cell, table.r, table.alpha,
                   table.s, table.free, table.cycle, 1, masses, conflict, updates, events)
     assert events[0] == 1
     assert masses[0, cell].tolist() == [1.0, 0.0, 0.0]  # the cell keeps its masses
@@ -352,12 +353,12 @@ def test_batched_ds_kernel_counts_total_conflict_as_the_per_set_kernel():
     n, cell = ROW_GRID.n_cells, 10 * 20 + 5
     args = (table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle)
     many = (np.zeros((2, 1, n, 3)), np.zeros((2, 1, n)), np.zeros((2, 1, n), np.int64), np.zeros((2, 1), np.int64))
-    accumulate_ds_many(StandardModel.code, params, 15.0, 0.5, *args, 1, np.array([1, 0]), *many)
+    specialise(accumulate_ds_many, "standard")(params, 15.0, 0.5, *args, 1, np.array([1, 0]), *many)
     for k, member in ((0, 1), (1, 0)):
         masses = np.zeros((1, n, 3))
         masses[0, :, 2] = 1.0
         one = (masses, np.zeros((1, n)), np.zeros((1, n), np.int64), np.zeros(1, np.int64))
-        accumulate_ds(StandardModel.code, params[k], 15.0, 0.5, *args, 1, *one)
+        specialise(accumulate_ds, "standard")(params[k], 15.0, 0.5, *args, 1, *one)
         for got, want in zip(many, one):
             assert np.array_equal(got[member], want)
     assert many[3][1, 0] == 1 and many[0][1, 0, cell].tolist() == [1.0, 0.0, 0.0]  # the K = 1 set keeps its O

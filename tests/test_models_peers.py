@@ -12,22 +12,20 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sonargrid_cli.errors import ParameterError
-from sonargrid_cli.models.elfes import ELFES, ElfesModel, elfes_cell, elfes_reading
-from sonargrid_cli.models.evaluate import N_COEFFICIENTS
-from sonargrid_cli.models.mrpt import MRPT, MrptModel, mrpt_cell, mrpt_reading, p2l
-from sonargrid_cli.models.proposed import PROPOSED
-from sonargrid_cli.models.ros import ROS, RosRangeModel, ros_cell, ros_reading
-from sonargrid_cli.models.standard import STANDARD
+from sonargrid_cli.models import registry
+from sonargrid_cli.models.elfes import ElfesModel, elfes_cell, elfes_reading
+from sonargrid_cli.models.mrpt import MrptModel, mrpt_cell, mrpt_reading, p2l
+from sonargrid_cli.models.ros import RosRangeModel, ros_cell, ros_reading
 
-FUNCTIONS = {ELFES: (elfes_reading, elfes_cell), ROS: (ros_reading, ros_cell), MRPT: (mrpt_reading, mrpt_cell)}
+FUNCTIONS = {"elfes": (elfes_reading, elfes_cell), "ros": (ros_reading, ros_cell), "mrpt": (mrpt_reading, mrpt_cell)}
 
 
 def p_of(model, r, alpha, s, free=False, compiled=True):
     """P(s|O) of one cell, through the model's reading and cell functions (as accumulate_map)."""
-    reading, cell = FUNCTIONS[model.code]
+    reading, cell = FUNCTIONS[model.name]
     if not compiled:  # the plain Python of the same functions
         reading, cell = getattr(reading, "py_func", reading), getattr(cell, "py_func", cell)
-    c = np.empty((N_COEFFICIENTS, 1))
+    c = np.empty((registry.get(model.name).n_coefficients, 1))
     reading(float(s), free, *model.params(), c[:, 0])
     return cell(float(r), float(alpha), c, 0)
 
@@ -36,9 +34,20 @@ def sigmoid(x):
     return 1.0 / (1.0 + math.exp(-x))
 
 
-def test_codes_are_new_and_distinct():
-    assert len({PROPOSED, STANDARD, ELFES, ROS, MRPT}) == 5
-    assert (ELFES, ROS, MRPT) == (3, 4, 5)
+@pytest.mark.parametrize("name", ["proposed", "standard", "elfes", "ros", "mrpt"])
+def test_each_model_states_the_coefficients_its_reading_writes(name):
+    """n_coefficients is exactly what the reading function writes: fewer would let the compiled
+    kernels write past the array (numba checks no bounds), more would carry dead values."""
+    entry = registry.get(name)
+    reading = getattr(entry.reading, "py_func", entry.reading)  # plain Python: indexes are checked
+    params = registry.make_model(name, **registry.fill_log_facts(name, {}, 50.0, 0.1)).params()
+    written = np.zeros(entry.n_coefficients, bool)
+    for s in (0.5, 3.0, 20.0, 49.0):
+        for free in (False, True):
+            out = np.full(entry.n_coefficients, np.nan)
+            reading(params, s, free, out)  # an IndexError here: the count is too small
+            written |= ~np.isnan(out)
+    assert written.all(), f"{name}: coefficients {np.flatnonzero(~written).tolist()} are never written"
 
 
 # --- Moravec and Elfes --------------------------------------------------------------------
@@ -255,9 +264,9 @@ MODELS = {
 
 def empty_and_band(m, r, s):
     """Whether (r, s) lies in the model's empty region, its occupied band (on the axis's terms)."""
-    if m.code == ELFES:
+    if m.name == "elfes":
         return m.r_min <= r < s - m.epsilon, abs(r - s) <= m.epsilon
-    if m.code == ROS:
+    if m.name == "ros":
         return r < s * (1 - m.resolution), s * (1 - m.resolution) <= r < s * (1 + m.resolution)
     return None  # MRPT: regions in r cos(alpha), checked in its own test
 

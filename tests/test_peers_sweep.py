@@ -72,7 +72,7 @@ def test_a_toy_model_sweeps_end_to_end_with_every_rule(tmp_path, toy):
     himm = build_himm_map(table, gro=True).posterior()
     assert frame.at[6, "known_cells"] == np.count_nonzero(himm != 0.5)
     # the toy's formula, evaluated directly
-    assert evaluate(toy_model.TOY, np.array([8.0]), [2.0, 5.0, 5.0], [0.0, 0.0, 9.0], 5.0).tolist() == [0.2, 0.8, 0.5]
+    assert evaluate("toy", np.array([8.0]), [2.0, 5.0, 5.0], [0.0, 0.0, 9.0], 5.0).tolist() == [0.2, 0.8, 0.5]
 
 
 def _grid(d):
@@ -123,9 +123,9 @@ def test_an_edited_formula_refuses_to_resume_the_run(tmp_path, monkeypatch):
         run_sweep(cfg, tmp_path / "run", progress=False)
 
 
-def test_an_unknown_model_code_is_an_error_never_the_standard_model():
-    with pytest.raises(ParameterError, match="unknown model code 42"):
-        evaluate(42, np.array([15.0, 1.0, 0.98, 50.0]), 1.0, 0.0, 5.0)
+def test_an_unknown_model_is_an_error_never_the_standard_model():
+    with pytest.raises(ParameterError, match="unknown model 'zorg'"):
+        evaluate("zorg", np.array([15.0, 1.0, 0.98, 50.0]), 1.0, 0.0, 5.0)
 
 
 def test_map_and_sweep_fill_log_facts_alike(tmp_path):

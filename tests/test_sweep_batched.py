@@ -88,7 +88,7 @@ def test_warm_up_compiles_the_batched_kernel_for_the_workers_memory_mapped_table
     config = load_config(make_config(tmp_path, steps=20))
     prepare(config, table_dir=tmp_path / "tables")
     assert warm_up(("proposed", "no-such-model")) > 0  # a model it cannot build is left to the points
-    kernel = specialise(accumulate_maps, make_model("proposed").code)
+    kernel = specialise(accumulate_maps, "proposed")
     before = set(kernel.signatures)
     table = GeometryTable.load(tmp_path / "tables" / "a", mmap=True)  # as a worker loads it
     model = make_model("proposed", p5=10.0)

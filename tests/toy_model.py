@@ -11,18 +11,15 @@ from numba import njit
 
 from sonargrid_cli.models.registry import ModelEntry, Parameter, constraint
 
-TOY = 99
-
-
 @njit(cache=True)
-def toy_reading(code, params, s, free, out):
+def toy_reading(params, s, free, out):
     out[0] = s
     out[1] = params[0]
     out[2] = -1.0 if free else 1.0
 
 
 @njit(cache=True)
-def toy_cell(code, c, k, r, alpha):
+def toy_cell(c, k, r, alpha):
     if alpha > c[1, k]:
         return 0.5
     if abs(r - c[0, k]) <= c[2, k]:
@@ -35,7 +32,6 @@ def toy_cell(code, c, k, r, alpha):
 @dataclass(frozen=True)
 class ToyModel:
     half: float = 12.0
-    code = TOY
     name = "toy"
 
     @property
@@ -51,7 +47,7 @@ class ToyModel:
 
 
 ENTRY = ModelEntry(
-    name="toy", code=TOY, cls=ToyModel, title="a toy", cone_parameter="half",
+    name="toy", cls=ToyModel, n_coefficients=3, title="a toy", cone_parameter="half",
     parameter_specs=(Parameter("half", 12.0, "deg", "h", "half-width of the cone"),),
     constraints=(constraint("0 < half <= 90", "half", lambda v: (v["half"] > 0) & (v["half"] <= 90)),),
     extent=lambda v: (v["half"], np.ones_like(v["half"])), reading=toy_reading, cell=toy_cell,

@@ -111,7 +111,7 @@ def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True)
     count = np.zeros(n, dtype=np.int64)
     total = np.zeros(n)
     total_sq = np.zeros(n)
-    specialise(accumulate_map, model.code)(model.code, model.params(), float(model.cone_deg), float(model.region1_halfwidth),
+    specialise(accumulate_map, model)(model.params(), float(model.cone_deg), float(model.region1_halfwidth),
                    table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
                    logodds, moments, count, total, total_sq)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)
@@ -169,11 +169,11 @@ def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = Tru
     pass over the table; the maps come back in the order of ``models``. The caller
     bounds len(models) (:func:`batch_size`): the state is len(models) x cells.
     """
-    code, kernel, passes = extent_passes(accumulate_maps, table, models, parts, "build_maps")
+    kernel, passes = extent_passes(accumulate_maps, table, models, parts, "build_maps")
     n, k = table.grid.n_cells, len(models)
     out = EvidenceMaps(table.grid, np.empty((k, parts, n)), np.zeros((k, n), dtype=np.int64),
                        np.zeros((k, n)), np.zeros((k, n)))
     for params, cone, halfwidth, members in passes:
-        kernel(code, params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
+        kernel(params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
                table.free, table.cycle, members, out.part_logodds, moments, out.count, out.total, out.total_sq)
     return out

@@ -32,7 +32,7 @@ def _log_odds(o):
 
 
 @njit(cache=True, nogil=True)
-def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
+def accumulate_map(params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                    logodds, moments, count, total, total_sq):
     """Add every reading's evidence to the per-cell sums, for one parameter set.
 
@@ -51,7 +51,7 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
         s_k = s[k]
         part = cycle[k] % parts
         reach = s_k if free[k] else s_k + region1_halfwidth
-        reading_coefficients(code, params, s_k, free[k], column)
+        reading_coefficients(params, s_k, free[k], column)
         for j in range(offsets[k], offsets[k + 1]):
             a = alpha[j]
             if a > cone_deg:
@@ -59,7 +59,7 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
             r_j = r[j]
             if r_j > reach:
                 continue
-            p = cell_value(code, coefficients, 0, r_j, a)
+            p = cell_value(coefficients, 0, r_j, a)
             if p == 0.5:
                 continue
             c = cell[j]
@@ -80,7 +80,7 @@ def accumulate_map(code, params, cone_deg, region1_halfwidth, offsets, cell, r, 
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def accumulate_maps(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
+def accumulate_maps(params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                     members, logodds, moments, count, total, total_sq):
     """:func:`accumulate_map` for K parameter sets of one model and one extent in one pass over the table.
 
@@ -114,7 +114,7 @@ def accumulate_maps(code, params, cone_deg, region1_halfwidth, offsets, cell, r,
         part = cycle[i] % parts
         reach = s_i if free[i] else s_i + region1_halfwidth
         for k in range(n_sets):
-            reading_coefficients(code, params[k], s_i, free[i], column)
+            reading_coefficients(params[k], s_i, free[i], column)
             for q in range(N_COEFFICIENTS):
                 coefficients[q, k] = column[q]
         for j in range(offsets[i], offsets[i + 1]):
@@ -125,7 +125,7 @@ def accumulate_maps(code, params, cone_deg, region1_halfwidth, offsets, cell, r,
             if r_j > reach:
                 continue
             for k in range(n_sets):
-                p[k] = cell_value(code, coefficients, k, r_j, a)
+                p[k] = cell_value(coefficients, k, r_j, a)
             base = np.uint64((part * n_cells + cell[j]) * n_sets)
             leaving = 0
             for k in range(width):

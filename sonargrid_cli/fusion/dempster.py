@@ -64,7 +64,7 @@ def _update(masses, conflict, updates, events, m, c, o2, e2, u2):
 
 
 @njit(cache=True, nogil=True)
-def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
+def accumulate_ds(params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                   parts, masses, conflict, updates, events):
     """Combine every reading's evidence into the cells' masses, in log order, in one pass.
 
@@ -78,7 +78,7 @@ def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, a
         s_k = s[k]
         part = 1 + cycle[k] % parts
         reach = s_k if free[k] else s_k + region1_halfwidth
-        reading_coefficients(code, params, s_k, free[k], column)
+        reading_coefficients(params, s_k, free[k], column)
         for j in range(offsets[k], offsets[k + 1]):
             a = alpha[j]
             if a > cone_deg:
@@ -86,7 +86,7 @@ def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, a
             r_j = r[j]
             if r_j > reach:
                 continue
-            p = cell_value(code, coefficients, 0, r_j, a)
+            p = cell_value(coefficients, 0, r_j, a)
             if p == 0.5:
                 continue
             o2, e2, u2 = masses_from_p(p)
@@ -97,7 +97,7 @@ def accumulate_ds(code, params, cone_deg, region1_halfwidth, offsets, cell, r, a
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def accumulate_ds_many(code, params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
+def accumulate_ds_many(params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
                        parts, members, masses, conflict, updates, events):
     """:func:`accumulate_ds` for K parameter sets of one model and one extent in one pass.
 
@@ -127,7 +127,7 @@ def accumulate_ds_many(code, params, cone_deg, region1_halfwidth, offsets, cell,
         part_row = 1 + cycle[i] % parts
         reach = s_i if free[i] else s_i + region1_halfwidth
         for k in range(n_sets):
-            reading_coefficients(code, params[k], s_i, free[i], column)
+            reading_coefficients(params[k], s_i, free[i], column)
             for q in range(N_COEFFICIENTS):
                 coefficients[q, k] = column[q]
         for j in range(offsets[i], offsets[i + 1]):
@@ -138,7 +138,7 @@ def accumulate_ds_many(code, params, cone_deg, region1_halfwidth, offsets, cell,
             if r_j > reach:
                 continue
             for k in range(n_sets):
-                p[k] = cell_value(code, coefficients, k, r_j, a)
+                p[k] = cell_value(coefficients, k, r_j, a)
             for target in range(2 if parts > 1 else 1):
                 m = 0 if target == 0 else part_row
                 base = np.uint64((m * n_cells + cell[j]) * n_sets)
@@ -251,7 +251,7 @@ def build_ds_map(table: GeometryTable, model, parts: int = 1) -> DempsterMap:
     conflict = np.zeros((rows, n))
     updates = np.zeros((rows, n), dtype=np.int64)
     events = np.zeros(rows, dtype=np.int64)
-    specialise(accumulate_ds, model.code)(model.code, model.params(), float(model.cone_deg), float(model.region1_halfwidth),
+    specialise(accumulate_ds, model)(model.params(), float(model.cone_deg), float(model.region1_halfwidth),
                   table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
                   parts, masses, conflict, updates, events)
     return DempsterMap(table.grid, parts, masses, conflict, updates, events)
@@ -297,13 +297,13 @@ class DempsterMaps:
 
 def build_ds_maps(table: GeometryTable, models, parts: int = 1) -> DempsterMaps:
     """:func:`build_ds_map` of each of ``models`` (one model class), a pass per extent."""
-    code, kernel, passes = extent_passes(accumulate_ds_many, table, models, parts, "build_ds_maps")
+    kernel, passes = extent_passes(accumulate_ds_many, table, models, parts, "build_ds_maps")
     rows = 1 if parts == 1 else parts + 1
     n, k = table.grid.n_cells, len(models)
     out = DempsterMaps(table.grid, parts, np.empty((k, rows, n, 3)), np.empty((k, rows, n)),
                        np.empty((k, rows, n), dtype=np.int64), np.empty((k, rows), dtype=np.int64))
     for params, cone, halfwidth, members in passes:
-        kernel(code, params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
+        kernel(params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
                table.free, table.cycle, parts, members, out.masses, out.conflict, out.updates,
                out.total_conflict_events)
     return out

@@ -38,8 +38,6 @@ from numba import njit
 from ..errors import ParameterError
 from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
 
-ELFES = 3  # model code understood by the compiled kernels
-
 
 @njit(cache=True)
 def elfes_reading(s, free, half_beam, epsilon, r_min, empty_weight, occupied_weight, out):
@@ -100,7 +98,6 @@ class ElfesModel:
     empty_weight: float = 0.96
     occupied_weight: float = 0.96
 
-    code = ELFES
     name = "elfes"
 
     def __post_init__(self) -> None:
@@ -135,19 +132,19 @@ class ElfesModel:
 
 
 @njit(cache=True)
-def kernel_reading(code, params, s, free, out):
+def kernel_reading(params, s, free, out):
     """``elfes_reading`` as the map kernels call it (the registry's signature)."""
     elfes_reading(s, free, params[0], params[1], params[2], params[3], params[4], out)
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, k, r, alpha):
+def kernel_cell(coefficients, k, r, alpha):
     """``elfes_cell`` as the map kernels call it."""
     return elfes_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(
-    name="elfes", cone_parameter="half_beam", code=ELFES, cls=ElfesModel, title="Moravec and Elfes (1985)",
+    name="elfes", cone_parameter="half_beam", cls=ElfesModel, title="Moravec and Elfes (1985)",
     parameter_specs=(
         Parameter("half_beam", 15.0, "deg", "omega/2", "half the beam width"),
         Parameter("epsilon", 1.0, "cells", "epsilon", "half-width of the occupied band"),
@@ -166,5 +163,5 @@ ENTRY = register(ModelEntry(
         constraint("0 < occupied_weight < 1", "occupied_weight",
                    lambda v: (v["occupied_weight"] > 0) & (v["occupied_weight"] < 1)),
     ),
-    extent=lambda v: (v["half_beam"], v["epsilon"]), reading=kernel_reading, cell=kernel_cell, builtin=True,
+    extent=lambda v: (v["half_beam"], v["epsilon"]), reading=kernel_reading, cell=kernel_cell, n_coefficients=9,
 ))

@@ -36,7 +36,6 @@ from numba import njit
 from ..errors import ParameterError
 from .registry import ModelEntry, Parameter, constraint, register
 
-MRPT = 5  # model code understood by the compiled kernels
 LOGODD_K = 16.0  # CLogOddsGridMapLUT: integer log-odds per unit of logit
 P2L_TABLE_SIZE = 127  # logoddscell_traits<int8_t>::P2LTABLE_SIZE
 # 3 x p2l(p) must fit the int8 cell (127): p2l(118 / 127) = 41, p2l(119 / 127) = 43.
@@ -123,7 +122,6 @@ class MrptModel:
     max_freeness_update_certainty: float = 0.0
     max_freeness_invalid_ranges: float = 0.0
 
-    code = MRPT
     name = "mrpt"
 
     def __post_init__(self) -> None:
@@ -160,19 +158,19 @@ class MrptModel:
 
 
 @njit(cache=True)
-def kernel_reading(code, params, s, free, out):
+def kernel_reading(params, s, free, out):
     """``mrpt_reading`` as the map kernels call it (the registry's signature)."""
     mrpt_reading(s, free, params[0], params[1], params[2], params[3], out)
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, k, r, alpha):
+def kernel_cell(coefficients, k, r, alpha):
     """``mrpt_cell`` as the map kernels call it."""
     return mrpt_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(
-    name="mrpt", cone_parameter="half_aperture", code=MRPT, cls=MrptModel, title="MRPT COccupancyGridMap2D",
+    name="mrpt", cone_parameter="half_aperture", cls=MrptModel, title="MRPT COccupancyGridMap2D",
     parameter_specs=(
         Parameter("half_aperture", 15.0, "deg", "aperture/2", "half the cone"),
         Parameter("max_occupancy_update_certainty", 0.65, "", "p_occ", "certainty added at the chord"),
@@ -194,5 +192,5 @@ ENTRY = register(ModelEntry(
                    | ((v["max_freeness_invalid_ranges"] >= 0.5) & (v["max_freeness_invalid_ranges"] <= 1))),
     ),
     extent=lambda v: (v["half_aperture"], CHORD_HALF_THICKNESS / np.cos(np.radians(v["half_aperture"]))),
-    reading=kernel_reading, cell=kernel_cell, builtin=True,
+    reading=kernel_reading, cell=kernel_cell, n_coefficients=7,
 ))

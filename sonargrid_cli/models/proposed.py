@@ -8,9 +8,9 @@ import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
+from .evaluate import evaluate
 from .registry import EPS, ModelEntry, Parameter, check_length, constraint, length_constraint, register
 
-PROPOSED = 1  # model code understood by the compiled kernels
 # Slack on the constraints between parameters, so that a tie such as p4 = "0.5 + p2"
 # (rounded by the sweep config) is not refused for a last-bit rounding difference.
 TIE_TOLERANCE = 1e-12
@@ -77,7 +77,6 @@ class ParameterizedModel:
     p4: float = 0.98
     p5: float = 15.0
 
-    code = PROPOSED
     name = "proposed"
 
     def __post_init__(self) -> None:
@@ -114,25 +113,23 @@ class ParameterizedModel:
 
     def p_occupied(self, r, alpha, s, free=False) -> np.ndarray:
         """P(s|O) with broadcasting: r and s in cells, alpha in degrees (0 <= alpha <= 180)."""
-        from .evaluate import evaluate  # evaluate imports this module
-
-        return evaluate(self.code, self.params(), r, alpha, s, free)
+        return evaluate(self.name, self.params(), r, alpha, s, free)
 
 
 @njit(cache=True)
-def kernel_reading(code, params, s, free, out):
+def kernel_reading(params, s, free, out):
     """``proposed_reading`` as the map kernels call it (the registry's signature)."""
     proposed_reading(s, free, params[0], params[1], params[2], params[3], params[4], out)
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, k, r, alpha):
+def kernel_cell(coefficients, k, r, alpha):
     """``proposed_cell`` as the map kernels call it."""
     return proposed_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(
-    name="proposed", cone_parameter="p5", code=PROPOSED, cls=ParameterizedModel, title="the paper's parameterised model",
+    name="proposed", cone_parameter="p5", cls=ParameterizedModel, title="the paper's parameterised model",
     parameter_specs=(
         Parameter("p1", 0.02, "", "P1", "lowest probability in Region 2, on the axis at r = 0"),
         Parameter("p2", 0.15, "", "P2", "margin between known and unknown around 0.5"),
@@ -150,5 +147,5 @@ ENTRY = register(ModelEntry(
         constraint("p1 <= 0.5 - p2", "p1 p2", lambda v: v["p1"] <= 0.5 - v["p2"] + EPS),
         constraint("0.5 + p2 <= p4", "p4 p2", lambda v: 0.5 + v["p2"] <= v["p4"] + EPS),
     ),
-    extent=lambda v: (v["p5"], v["p3"]), reading=kernel_reading, cell=kernel_cell, builtin=True,
+    extent=lambda v: (v["p5"], v["p3"]), reading=kernel_reading, cell=kernel_cell, n_coefficients=9,
 ))

@@ -1,23 +1,26 @@
 """The sensor-model registry: one entry per model, read by the sweep, ``map``, the report and the CLI help.
 
-An entry says everything the rest of the package needs about a model: its name and
-kernel code, its parameters (defaults, units, figure labels, which come from the log
-or grid), the constraints a sweep checks on every point, the cone and Region-1
-extent the geometry table must serve, and its compiled per-reading and per-cell
-functions. Adding a model is one module that defines those and calls :func:`register`.
+An entry says everything the rest of the package needs about a model: its name, its
+parameters (defaults, units, figure labels, which come from the log or grid), the
+constraints a sweep checks on every point, the cone and Region-1 extent the geometry
+table must serve, and its compiled per-reading and per-cell functions with the number of
+coefficients they pass between them. Adding a model is one module that defines those
+and calls :func:`register`; a model in another installed package names that module (or
+its entry) under the ``sonargrid.models`` entry-point group, and :func:`discover` loads
+it wherever ``sonargrid_cli.models`` is imported (the CLI, every worker process).
 
 Every model declares its compiled functions as the kernels call them,
-``reading(code, params, s, free, out)`` (``out`` 1-D) and
-``cell(code, coefficients, k, r, alpha)`` (column ``k`` of ``coefficients``, one column
-per parameter set: the batched kernel keeps K sets' values side by side);
-the kernels are compiled for each model apart
-(:func:`sonargrid_cli.models.evaluate.specialise`): cached on disk for the built-in
-models, once per process for a model registered from outside the package.
+``reading(params, s, free, out)`` (``out`` 1-D, ``n_coefficients`` long) and
+``cell(coefficients, k, r, alpha)`` (column ``k`` of ``coefficients``, one column per
+parameter set: the batched kernel keeps K sets' values side by side); the kernels are
+compiled for each model apart (:func:`sonargrid_cli.models.evaluate.specialise`):
+cached on disk for the package's own models, once per process for another package's.
 """
 
 from __future__ import annotations
 
 import inspect
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -29,6 +32,11 @@ from ..geometry.grid import MAX_CELLS, MAX_COORDINATE_M
 
 #: Slack on non-strict cross-parameter inequalities (float round-off of ties).
 EPS = 1e-12
+#: Coefficients a model's reading function passes to its cell function, unless it says otherwise.
+DEFAULT_COEFFICIENTS = 9
+#: The entry-point group through which other packages add models.
+ENTRY_POINT_GROUP = "sonargrid.models"
+PACKAGE_DIR = Path(__file__).resolve().parent.parent
 #: Facts a parameter can take from the log and grid when left out: ``max_range`` is the
 #: log's maximum range in cells, ``resolution`` the grid's metres per cell.
 LOG_FACTS = ("max_range", "resolution")
@@ -90,12 +98,12 @@ class ModelEntry:
 
     ``extent(columns)`` gives, from the parameter columns (arrays), the cone half-width
     (degrees) and the Region-1 half-width (cells) each point needs the table to serve.
-    ``builtin`` models are dispatched by ``code`` in the compiled kernels; others bring
-    ``reading``/``cell`` with the dispatch's signatures.
+    ``reading``/``cell`` are the compiled functions the kernels call (module docstring);
+    ``n_coefficients`` how many values ``reading`` writes for ``cell``. ``cls`` builds a
+    model instance from the parameters; it has a ``name`` attribute equal to the entry's.
     """
 
     name: str
-    code: int
     cls: type
     parameter_specs: tuple[Parameter, ...]
     constraints: tuple[Constraint, ...]
@@ -103,12 +111,22 @@ class ModelEntry:
     reading: Callable = field(repr=False, compare=False)
     cell: Callable = field(repr=False, compare=False)
     title: str = ""
-    builtin: bool = False
     cone_parameter: str = ""  # the parameter that is the cone's half-width, if one is
+    n_coefficients: int = DEFAULT_COEFFICIENTS
 
     def __post_init__(self) -> None:
         if self.cone_parameter and self.cone_parameter not in self.parameters:
             raise ValueError(f"model {self.name}: cone_parameter {self.cone_parameter!r} is not a parameter")
+        if getattr(self.cls, "name", None) != self.name:
+            raise ValueError(f"model {self.name}: its class {self.cls.__name__} must have name = {self.name!r}")
+        if not (isinstance(self.n_coefficients, int) and self.n_coefficients >= 1):
+            raise ValueError(f"model {self.name}: n_coefficients must be a whole number >= 1")
+
+    @property
+    def builtin(self) -> bool:
+        """Whether the model is the package's own: its compiled code is cached on disk (the cache
+        directory is keyed on the package's compiled sources, not on another package's)."""
+        return all(PACKAGE_DIR in f.parents for f in self.source_files)
 
     @property
     def parameters(self) -> tuple[str, ...]:
@@ -139,11 +157,9 @@ MODELS: dict[str, ModelEntry] = {}
 
 
 def register(entry: ModelEntry) -> ModelEntry:
-    """Add a model; its name and code must be new."""
+    """Add a model; its name must be new."""
     if entry.name in MODELS:
         raise ValueError(f"model {entry.name!r} is already registered")
-    if any(e.code == entry.code for e in MODELS.values()):
-        raise ValueError(f"model code {entry.code} is already taken")
     MODELS[entry.name] = entry
     return entry
 
@@ -161,12 +177,36 @@ def get(name: str) -> ModelEntry:
         raise ParameterError(f"unknown model {name!r} (choose from {', '.join(MODELS)})") from None
 
 
-def by_code(code: int) -> ModelEntry:
-    for entry in MODELS.values():
-        if entry.code == code:
-            return entry
-    raise ParameterError(f"unknown model code {code} (registered: "
-                         f"{', '.join(f'{e.code} {e.name}' for e in MODELS.values())})")
+def entry_for(model) -> ModelEntry:
+    """The entry of ``model``: a model instance (by its ``name``), an entry, or a name."""
+    if isinstance(model, ModelEntry):
+        return model
+    return get(model if isinstance(model, str) else model.name)
+
+
+def discover() -> tuple[str, ...]:
+    """Load the models other installed packages declare under :data:`ENTRY_POINT_GROUP`.
+
+    An entry point names a module that registers its model on import, or a
+    :class:`ModelEntry` (registered here). One that fails to load is a warning naming it,
+    never the end of the program; a name already registered is left as it is. Returns the
+    names of the models added.
+    """
+    from importlib.metadata import entry_points
+
+    added = []
+    for point in entry_points(group=ENTRY_POINT_GROUP):
+        before = set(MODELS)
+        try:
+            loaded = point.load()
+            if isinstance(loaded, ModelEntry) and loaded.name not in MODELS:
+                register(loaded)
+        except Exception as exc:  # another package's bug must not stop sonargrid
+            warnings.warn(f"model plugin {point.name!r} ({point.value}) did not load: {type(exc).__name__}: {exc}",
+                          RuntimeWarning, stacklevel=2)
+            continue
+        added += sorted(set(MODELS) - before)
+    return tuple(added)
 
 
 def label(name: str) -> str:

@@ -34,8 +34,6 @@ from numba import njit
 from ..errors import ParameterError
 from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
 
-ROS = 4  # model code understood by the compiled kernels
-
 
 @njit(cache=True)
 def ros_reading(s, free, max_angle, phi_v, resolution, max_range, out):
@@ -98,7 +96,6 @@ class RosRangeModel:
     resolution: float = 0.1
     max_range: float = 50.0
 
-    code = ROS
     name = "ros"
 
     def __post_init__(self) -> None:
@@ -130,19 +127,19 @@ class RosRangeModel:
 
 
 @njit(cache=True)
-def kernel_reading(code, params, s, free, out):
+def kernel_reading(params, s, free, out):
     """``ros_reading`` as the map kernels call it (the registry's signature)."""
     ros_reading(s, free, params[0], params[1], params[2], params[3], out)
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, k, r, alpha):
+def kernel_cell(coefficients, k, r, alpha):
     """``ros_cell`` as the map kernels call it."""
     return ros_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(
-    name="ros", cone_parameter="max_angle", code=ROS, cls=RosRangeModel, title="ROS range_sensor_layer",
+    name="ros", cone_parameter="max_angle", cls=RosRangeModel, title="ROS range_sensor_layer",
     parameter_specs=(
         Parameter("max_angle", 15.0, "deg", "max_angle", "half the field of view"),
         Parameter("phi_v", 1.2, "m", "phi", "distance at which the tanh range term is 1/2"),
@@ -159,6 +156,5 @@ ENTRY = register(ModelEntry(
         constraint("max_range > 0", "max_range", lambda v: v["max_range"] > 0),
         length_constraint("max_range"),
     ),
-    extent=lambda v: (v["max_angle"], v["resolution"] * v["max_range"]), reading=kernel_reading, cell=kernel_cell,
-    builtin=True,
+    extent=lambda v: (v["max_angle"], v["resolution"] * v["max_range"]), reading=kernel_reading, cell=kernel_cell, n_coefficients=9,
 ))

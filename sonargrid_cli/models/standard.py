@@ -8,9 +8,8 @@ import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
+from .evaluate import evaluate
 from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
-
-STANDARD = 2  # model code understood by the compiled kernels
 
 
 @njit(cache=True)
@@ -70,7 +69,6 @@ class StandardModel:
     max_occupied: float = 0.98
     max_range: float = 50.0
 
-    code = STANDARD
     name = "standard"
 
     def __post_init__(self) -> None:
@@ -102,25 +100,23 @@ class StandardModel:
 
     def p_occupied(self, r, alpha, s, free=False) -> np.ndarray:
         """P(s|O) with broadcasting: r, s in cells, alpha in degrees (0 <= alpha <= 180)."""
-        from .evaluate import evaluate  # evaluate imports this module
-
-        return evaluate(self.code, self.params(), r, alpha, s, free)
+        return evaluate(self.name, self.params(), r, alpha, s, free)
 
 
 @njit(cache=True)
-def kernel_reading(code, params, s, free, out):
+def kernel_reading(params, s, free, out):
     """``standard_reading`` as the map kernels call it (the registry's signature)."""
     standard_reading(s, free, params[0], params[1], params[2], params[3], out)
 
 
 @njit(cache=True)
-def kernel_cell(code, coefficients, k, r, alpha):
+def kernel_cell(coefficients, k, r, alpha):
     """``standard_cell`` as the map kernels call it."""
     return standard_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(
-    name="standard", cone_parameter="beta", code=STANDARD, cls=StandardModel, title="Murphy's standard model",
+    name="standard", cone_parameter="beta", cls=StandardModel, title="Murphy's standard model",
     parameter_specs=(
         Parameter("beta", 15.0, "deg", "beta", "half-width of the cone"),
         Parameter("tolerance", 1.0, "cells", "tolerance", "half-width of Region 1"),
@@ -136,5 +132,5 @@ ENTRY = register(ModelEntry(
         constraint("max_range > 0", "max_range", lambda v: v["max_range"] > 0),
         length_constraint("max_range"),
     ),
-    extent=lambda v: (v["beta"], v["tolerance"]), reading=kernel_reading, cell=kernel_cell, builtin=True,
+    extent=lambda v: (v["beta"], v["tolerance"]), reading=kernel_reading, cell=kernel_cell, n_coefficients=8,
 ))

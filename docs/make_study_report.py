@@ -20,6 +20,8 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+from sonargrid_cli.study.runner import SIMULATION
+
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "study.yaml"
 RUN = ROOT / "runs" / "study"
@@ -44,6 +46,7 @@ def main(argv=None) -> int:
         shutil.copy2(RUN / name, OUT / name)
     verdict = (RUN / "verdict.md").read_text()
     seconds = json.loads((RUN / "study.json").read_text()).get("case_seconds") or {}
+    simulation = seconds.pop(SIMULATION, 0.0)  # the runs of every case, simulated at once
     readme = "\n".join([
         "# The cross-world study: does a ground-free measure find good maps everywhere?",
         "",
@@ -51,7 +54,8 @@ def main(argv=None) -> int:
         "",
         f"`sonargrid study configs/study.yaml`: the paper's 1440-point sweep in every world of the study, "
         f"three seeds each, two simulated runs per seed. Computing its {len(seconds)} cases took "
-        f"{sum(seconds.values()):.0f} s of wall time in all on {os.cpu_count()} cores (each case timed as it "
+        f"{sum(seconds.values()) + simulation:.0f} s of wall time in all on {os.cpu_count()} cores "
+        f"({simulation:.0f} s simulating the runs, all cases at once, and each case's sweep timed as it "
         f"was computed; this invocation of the script: {wall:.0f} s, on "
         f"{datetime.now(timezone.utc).isoformat(timespec='seconds')}). "
         "Truth scores count only the cells a sonar could have seen.",

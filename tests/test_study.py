@@ -109,3 +109,30 @@ def test_a_measure_the_truth_scores_disagree_on_does_not_generalise():
     assert table.loc["vsdns", "cases_within_top"] == 2 and table.loc["vsdns", "cases_truths_agree"] == 0
     assert not table.loc["vsdns", "generalises"]
     assert table.loc["vsdns", "spearman_baron_median"] == pytest.approx(-1.0)
+
+
+@pytest.mark.slow
+def test_runs_simulated_in_parallel_equal_those_simulated_one_by_one(tmp_path):
+    """The simulation of a study's runs is shared out to worker processes: each run is the
+    same, byte for byte, as when simulated alone (a run depends on its seed and number only)."""
+    from sonargrid_cli.logs import load_robot
+    from sonargrid_cli.study.config import StudyCase
+    from sonargrid_cli.study.runner import simulate_cases
+
+    drive = tmp_path / "short.yaml"
+    drive.write_text("start_pose: [1.0, 2.0, 0.0]\nsegments:\n  - {forward_mm: 600, speed_mm_s: 300}\n")
+    cases = [StudyCase("room", PAPER_RUN_DIR / "world.yaml", drive, seed) for seed in (4, 5)]
+    robot = load_robot("amigo-sh")
+    messages = []
+    assert simulate_cases(cases, tmp_path / "parallel", robot, 2, messages.append) > 0
+    assert messages[0] == "simulating 4 runs on 2 worker processes"
+    simulate_cases(cases, tmp_path / "serial", robot, 1, messages.append)
+    for seed in (4, 5):
+        for run in (1, 2):
+            name = f"room/seed-{seed}/run-{run}.sonarlog"
+            parallel, serial = (tmp_path / d / name for d in ("parallel", "serial"))
+            strip = lambda text: [line for line in text.splitlines() if not line.startswith("# created:")]  # noqa: E731
+            assert strip(parallel.read_text()) == strip(serial.read_text())
+    assert simulate_cases(cases, tmp_path / "parallel", robot, 2, messages.append) == 0.0  # all there: nothing to do
+    assert (tmp_path / "room" / "seed-4").exists() is False
+    assert (tmp_path / "parallel" / "room" / "seed-4" / "world.yaml").is_file()

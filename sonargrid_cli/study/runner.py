@@ -1,4 +1,4 @@
-"""Run a study: simulate each case's two runs, sweep them, and gather the verdict rows.
+"""Run a study: simulate every case's two runs (in parallel), sweep each case, and gather the verdict rows.
 
 Each case lives in ``OUT/<world>/seed-<k>/``: ``run-1.sonarlog``, ``run-2.sonarlog``,
 ``world.yaml`` and the sweep's run directory ``sweep/``. Simulation is deterministic in
@@ -29,6 +29,7 @@ from .verdict import across, case_rows
 MANIFEST = "study.json"
 RUNS = 2  # two runs of the same drive per case: logs a and b of the sweep
 MIN_GRID_M = 10.0  # the paper's maps are 10 m square; a larger world gets a larger grid
+SIMULATION = "simulation"  # case_seconds' entry for the wall time of simulating the runs (all cases at once)
 
 
 @dataclass(frozen=True)
@@ -85,29 +86,56 @@ def _write_manifest(out_dir: Path, manifest: dict) -> None:
     tmp.replace(out_dir / MANIFEST)
 
 
-def _record_seconds(out_dir: Path, label: str, seconds: float) -> None:
-    """Keep how long a case took to compute, so a resumed study still knows what the whole cost."""
+def _record_seconds(out_dir: Path, label: str, seconds: float, add: bool = False) -> None:
+    """Keep how long a case's sweep (or, under :data:`SIMULATION`, the simulation of the study's
+    runs) took, so a resumed study still knows what the whole cost."""
     manifest = json.loads((out_dir / MANIFEST).read_text())
-    manifest.setdefault("case_seconds", {})[label] = round(seconds, 1)
+    times = manifest.setdefault("case_seconds", {})
+    times[label] = round(seconds + (times.get(label, 0.0) if add else 0.0), 1)
     _write_manifest(out_dir, manifest)
 
 
-def _simulate(case: StudyCase, case_dir: Path, robot) -> bool:
-    """The case's two runs and its world, unless already there (same seed: same runs); True if any was made."""
-    case_dir.mkdir(parents=True, exist_ok=True)
+def _simulate_run(case: StudyCase, case_dir: Path, robot, run: int) -> float:
+    """One of the case's runs, written whole (a temporary file renamed into place); its seconds."""
+    started = time.perf_counter()
     world, drive = load_world(case.world), load_drive(case.drive)
-    made = False
-    for k in range(1, RUNS + 1):
-        target = case_dir / f"run-{k}.sonarlog"
-        if target.exists():
-            continue
-        header, frame = simulate_run(world, drive, robot, seed=case.seed, run=k)
-        header.update(world="world.yaml", world_source=str(case.world), drive=str(case.drive))
-        write_log(target, header, frame)
-        made = True
-    if not (case_dir / "world.yaml").exists():
-        shutil.copyfile(case.world, case_dir / "world.yaml")
-    return made
+    header, frame = simulate_run(world, drive, robot, seed=case.seed, run=run)
+    header.update(world="world.yaml", world_source=str(case.world), drive=str(case.drive))
+    write_log(case_dir / f"run-{run}.sonarlog", header, frame)
+    return time.perf_counter() - started
+
+
+def simulate_cases(cases, out_dir: Path, robot, n_jobs: int, echo=print) -> float:
+    """Every run of ``cases`` not yet simulated (same seed: same runs), on ``n_jobs`` worker
+    processes at once, and each case's copy of its world; returns the wall time.
+
+    The simulator runs in Python and numpy, one core a run, so the runs of all cases are
+    shared out to the workers before any sweep starts (a case's two runs in parallel, and
+    no core idle while one long world is simulated). A run interrupted is not kept.
+    """
+    todo = []
+    for case in cases:
+        case_dir = out_dir / case.world_name / f"seed-{case.seed}"
+        case_dir.mkdir(parents=True, exist_ok=True)
+        if not (case_dir / "world.yaml").exists():
+            shutil.copyfile(case.world, case_dir / "world.yaml")
+        todo += [(case, case_dir, k) for k in range(1, RUNS + 1) if not (case_dir / f"run-{k}.sonarlog").exists()]
+    if not todo:
+        return 0.0
+    started = time.perf_counter()
+    workers = max(1, min(n_jobs, len(todo)))
+    echo(f"simulating {len(todo)} runs on {workers} worker process{'es' if workers > 1 else ''}")
+    if workers == 1:
+        for case, case_dir, k in todo:
+            _simulate_run(case, case_dir, robot, k)
+    else:
+        from joblib import Parallel, delayed
+
+        tasks = (delayed(_simulate_run)(case, case_dir, robot, k) for case, case_dir, k in todo)
+        for done, _ in enumerate(Parallel(n_jobs=workers, backend="loky", return_as="generator")(tasks), 1):
+            if done % max(1, len(todo) // 10) == 0 or done == len(todo):
+                echo(f"  simulated {done} of {len(todo)} runs ({time.perf_counter() - started:.0f} s)")
+    return time.perf_counter() - started
 
 
 def sweep_config_for(template: Path, case_dir: Path, case: StudyCase):
@@ -141,16 +169,19 @@ def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int 
     cases = config.cases()
     rows: list[dict] = []
     interrupted = False
+    simulation_s = simulate_cases(cases, out_dir, robot, jobs or config.jobs or os.cpu_count() or 1, echo)
+    if simulation_s:
+        _record_seconds(out_dir, SIMULATION, simulation_s, add=True)
+    sweeps_started = time.perf_counter()
     for i, case in enumerate(cases, 1):
         case_dir = out_dir / case.world_name / f"seed-{case.seed}"
-        elapsed = time.perf_counter() - started
+        elapsed = time.perf_counter() - sweeps_started
         eta = "" if i == 1 else f", about {elapsed / (i - 1) * (len(cases) - i + 1):.0f} s to go"
-        echo(f"[{i}/{len(cases)}] {case.label}: simulate and sweep ({elapsed:.0f} s so far{eta})")
+        echo(f"[{i}/{len(cases)}] {case.label}: sweep ({elapsed:.0f} s so far{eta})")
         case_started = time.perf_counter()
-        simulated = _simulate(case, case_dir, robot)
         sweep = sweep_config_for(config.sweep, case_dir, case)
         outcome = run_sweep(sweep, case_dir / "sweep", jobs or config.jobs, progress=progress)
-        if simulated or outcome.n_computed:
+        if outcome.n_computed:
             _record_seconds(out_dir, case.label, time.perf_counter() - case_started)
         if outcome.interrupted:
             interrupted = True

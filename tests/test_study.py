@@ -56,6 +56,47 @@ def test_across_takes_median_and_worst_and_says_who_generalises():
     assert table.loc["agreement", "pick_top_median"] == pytest.approx(3 / 40)
 
 
+def test_task_rows_judge_measures_and_static_scores_against_the_task_by_hand():
+    from sonargrid_cli.study.verdict import across_task, task_rows
+
+    # localisation error (lower better): point 1 best, then 3, 0, 2; navigation success: point 2 best, 0, 3, 1
+    frame = results([3.0, 2.0, 1.0, 0.0], vsdns=[0.3, 0.1, 0.4, 0.2], agreement=[0.1, 0.2, 0.9, 0.5],
+                    loc_rms_mm=[300.0, 100.0, 400.0, 200.0], nav_success=[0.8, 0.2, 1.0, 0.5])
+    rows = {(r["task"], r["judged"]): r for r in task_rows(frame, "w/seed-1")}
+    assert set(rows) == {(t, j) for t in ("loc_rms_mm", "nav_success") for j in ("vsdns", "agreement", "map_score")}
+    loc_vsdns = rows[("loc_rms_mm", "vsdns")]  # vsdns ranks 1, 3, 0, 2: exactly as the localisation does
+    assert loc_vsdns["spearman"] == pytest.approx(1.0) and loc_vsdns["pick_rank"] == 1
+    assert loc_vsdns["kind"] == "measure" and loc_vsdns["pick_top_fraction"] == 0.25
+    nav_agree = rows[("nav_success", "agreement")]  # agreement ranks 2, 3, 1, 0; navigation 2, 0, 3, 1
+    assert nav_agree["spearman"] == pytest.approx(0.4) and nav_agree["pick_rank"] == 1
+    static = rows[("loc_rms_mm", "map_score")]  # the map score picks point 0, third by localisation
+    assert static["kind"] == "static" and static["pick_rank"] == 3
+    assert static["spearman"] == pytest.approx(0.0)  # ranks 4 3 2 1 against 2 4 1 3
+    table = across_task(task_rows(frame, "w/seed-1") + task_rows(frame, "w/seed-2"), top=0.25)
+    row = table.set_index(["task", "judged"]).loc[("loc_rms_mm", "vsdns")]
+    assert row["generalises"] and row["cases"] == 2 and row["cases_within_top"] == 2
+    assert not table.set_index(["task", "judged"]).loc[("loc_rms_mm", "map_score"), "generalises"]
+
+
+def test_the_verdict_against_the_task_truth_leads_the_written_study(tmp_path):
+    from sonargrid_cli.study.verdict import across_task, task_rows
+    from sonargrid_cli.study.write import write_study
+
+    frame = results([3.0, 2.0, 1.0, 0.0], vsdns=[0.3, 0.1, 0.4, 0.2], loc_rms_mm=[300.0, 100.0, 400.0, 200.0])
+    rows = case_rows(frame, "w/seed-1")
+    task = task_rows(frame, "w/seed-1")
+    paths = write_study(tmp_path, across(rows), pd.DataFrame(rows), across_task(task), pd.DataFrame(task))
+    text = paths["markdown"].read_text()
+    assert text.startswith("## Against the task truth") and "## Against the static truth" in text
+    assert "Of the static truth scores, map score predicts localisation RMS error best" in text
+    # its pick is the best of 4 maps by localisation, but 1 of 4 is not within the best 5%
+    assert "the closest, VSDNS (paper, literal), does so in 0 of 1 (worst pick in the best 25%)" in text
+    assert pd.read_csv(paths["task"])["judged"].tolist() == ["vsdns", "map_score"]
+    (tmp_path / "plain").mkdir()
+    plain = write_study(tmp_path / "plain", across(rows), pd.DataFrame(rows))
+    assert not plain["markdown"].read_text().startswith("## Against the task truth") and "task" not in plain
+
+
 def test_study_config_errors_name_file_line_and_key(tmp_path):
     path = tmp_path / "s.yaml"
     path.write_text("name: s\nworlds:\n  - {world: nowhere.yaml, drive: x.yaml}\nsweep: x.yaml\n")

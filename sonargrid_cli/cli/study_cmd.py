@@ -47,6 +47,6 @@ def study(config, out, jobs, new, quiet):
     if outcome.interrupted:
         click.echo("interrupted: run the same command again to finish the study", err=True)
         raise SystemExit(EXIT_INTERRUPTED)
-    paths = write_study(outcome.out_dir, outcome.table, outcome.rows)
+    paths = write_study(outcome.out_dir, outcome.table, outcome.rows, outcome.task_table, outcome.task_rows)
     click.echo(f"{outcome.cases} cases in {outcome.wall_s:.0f} s; verdict in {paths['markdown']}")
     click.echo(paths["markdown"].read_text().splitlines()[0])

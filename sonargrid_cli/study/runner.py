@@ -12,7 +12,7 @@ import json
 import os
 import shutil
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
@@ -24,7 +24,7 @@ from ..sim.experiment import simulate_run, true_map
 from ..sim.world import load_world
 from ..yamlfile import read_yaml_file
 from .config import StudyCase, StudyConfig
-from .verdict import across, case_rows
+from .verdict import across, across_task, case_rows, task_rows
 
 MANIFEST = "study.json"
 RUNS = 2  # two runs of the same drive per case: logs a and b of the sweep
@@ -40,6 +40,8 @@ class StudyOutcome:
     table: pd.DataFrame  # one row per measure, across cases
     wall_s: float
     interrupted: bool
+    task_rows: pd.DataFrame = field(default_factory=pd.DataFrame)  # per case, task truth and judged column
+    task_table: pd.DataFrame = field(default_factory=pd.DataFrame)  # the same across cases (empty: no task columns)
 
 
 def _digest(config: StudyConfig) -> str:
@@ -168,6 +170,7 @@ def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int 
     robot = load_robot(config.robot)
     cases = config.cases()
     rows: list[dict] = []
+    task: list[dict] = []
     interrupted = False
     simulation_s = simulate_cases(cases, out_dir, robot, jobs or config.jobs or os.cpu_count() or 1, echo)
     if simulation_s:
@@ -191,6 +194,8 @@ def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int 
                              "of results.parquet")
         frame = pd.read_parquet(case_dir / "sweep" / "results.parquet")
         rows.extend(case_rows(frame, case.label))
+        task.extend(task_rows(frame, case.label))
     rows_frame = pd.DataFrame(rows)
     table = across(rows) if rows else pd.DataFrame()
-    return StudyOutcome(out_dir, len(cases), rows_frame, table, time.perf_counter() - started, interrupted)
+    return StudyOutcome(out_dir, len(cases), rows_frame, table, time.perf_counter() - started, interrupted,
+                        pd.DataFrame(task), across_task(task))

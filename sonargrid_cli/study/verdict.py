@@ -23,6 +23,32 @@ TRUTH = "map_score"
 OTHER_TRUTHS = ("baron", "occupied_f1")
 
 
+@dataclass(frozen=True)
+class Truth:
+    """A score of a map against the truth: a static score of its cells, or a task a robot does in it."""
+
+    key: str
+    label: str
+    higher_is_better: bool
+    kind: str  # "static" or "task"
+
+
+#: The task truth (spec/metrics.md, "Task truth"): what a robot does with the map.
+TASK_TRUTHS: tuple[Truth, ...] = (
+    Truth("loc_rms_mm", "localisation RMS error", False, "task"),
+    Truth("loc_lost", "localisation time lost", False, "task"),
+    Truth("nav_success", "navigation success", True, "task"),
+)
+#: The static truth scores, beside the task truth: which predicts it best is itself a result.
+STATIC_TRUTHS: tuple[Truth, ...] = (
+    Truth("map_score", "map score", True, "static"),
+    Truth("baron", "Baron's correlation", True, "static"),
+    Truth("occupied_f1", "occupied F1", True, "static"),
+    Truth("truth_auc", "ROC AUC", True, "static"),
+    Truth("truth_ll", "log-likelihood", True, "static"),
+)
+
+
 def _column(name: str) -> Callable[[pd.DataFrame], np.ndarray]:
     return lambda frame: frame[name].to_numpy(dtype=float)
 
@@ -69,6 +95,11 @@ MEASURES: tuple[Measure, ...] = (
             ("agree_occupied", "disagree_occupied"), _occupied_jaccard),
     Measure("net_agreement", "equal minus unequal known cells of two runs", True, "candidate",
             ("agree_positive", "agree_negative"), _net_agreement),
+    column_measure("heldout_auc", "held-out AUC of run b's readings", True, "held-out"),
+    column_measure("heldout_ll", "held-out log-likelihood of run b's readings", True, "held-out"),
+    column_measure("forward_ll", "forward-model log-likelihood of run b's ranges", True, "held-out"),
+    column_measure("heldout_halves_auc", "held-out AUC, even/odd halves of one run", True, "held-out"),
+    column_measure("forward_halves_ll", "forward-model log-likelihood, even/odd halves", True, "held-out"),
 )
 
 
@@ -152,4 +183,56 @@ def across(rows: list[dict], top: float = TOP_FRACTION) -> pd.DataFrame:
                       cases_within_top=within, cases_truths_agree=agree,
                       generalises=within == len(g) and agree == len(g))
         out.append(record)
+    return pd.DataFrame(out)
+
+
+def _oriented(values: np.ndarray, higher_is_better: bool) -> np.ndarray:
+    return values if higher_is_better else -values
+
+
+def task_rows(frame: pd.DataFrame, case: str) -> list[dict]:
+    """Against each task truth the results hold, one row per ground-free measure and per static
+    score: its Spearman with the task score (oriented: +1 ranks the maps as the task does), the
+    rank by the task of the map it picks (1 = the best), that rank as a fraction of the maps."""
+    rows = []
+    judged = [(m.key, m.label, "measure", m.origin, m.higher_is_better, m.values) for m in available(frame)]
+    judged += [(t.key, t.label, "static", "truth", t.higher_is_better, _column(t.key))
+               for t in STATIC_TRUTHS if t.key in frame]
+    for task in TASK_TRUTHS:
+        if task.key not in frame:
+            continue
+        scores = _oriented(frame[task.key].to_numpy(dtype=float), task.higher_is_better)
+        n = int(np.isfinite(scores).sum())
+        if n == 0:
+            continue
+        for key, label, kind, origin, higher, values in judged:
+            v = _oriented(values(frame), higher)
+            ok = np.isfinite(v) & np.isfinite(scores)
+            if not ok.any():
+                continue
+            pick = int(np.argmax(np.where(ok, v, -np.inf)))  # first of ties: the sweep's order
+            rank = true_rank(scores, pick)
+            rows.append({"case": case, "task": task.key, "judged": key, "label": label, "kind": kind,
+                         "origin": origin, "spearman": _f(spearman(v, scores)), "pick_rank": rank, "n_maps": n,
+                         "pick_top_fraction": rank / n})
+    return rows
+
+
+def across_task(rows: list[dict], top: float = TOP_FRACTION) -> pd.DataFrame:
+    """Per task truth and judged column (a measure or a static score), over all cases: median and
+    worst Spearman, median and worst pick fraction, cases with the pick in the best ``top``, and
+    whether it generalises (its pick in the best ``top`` in every case)."""
+    if not rows:
+        return pd.DataFrame()
+    frame = pd.DataFrame(rows)
+    out = []
+    for (task, key), g in frame.groupby(["task", "judged"], sort=False):
+        rho = g["spearman"].astype(float)
+        frac = g["pick_top_fraction"].astype(float)
+        within = int((frac <= top).sum())
+        out.append({"task": task, "judged": key, "label": g["label"].iloc[0], "kind": g["kind"].iloc[0],
+                    "origin": g["origin"].iloc[0], "cases": len(g), "spearman_median": float(rho.median()),
+                    "spearman_worst": float(rho.min()), "pick_top_median": float(frac.median()),
+                    "pick_top_worst": float(frac.max()), "cases_within_top": within,
+                    "generalises": within == len(g)})
     return pd.DataFrame(out)

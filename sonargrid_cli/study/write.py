@@ -8,7 +8,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from .verdict import TOP_FRACTION
+from .verdict import TASK_TRUTHS, TOP_FRACTION
+
+TASK_LABELS = {t.key: t.label for t in TASK_TRUTHS}
 
 
 def _num(v, fmt: str) -> str:
@@ -79,14 +81,62 @@ def pick_figure(table: pd.DataFrame, rows: pd.DataFrame, path: Path, top: float 
     return save_figure(fig, path)
 
 
-def write_study(out_dir: Path, table: pd.DataFrame, rows: pd.DataFrame) -> dict[str, Path]:
-    """Write ``verdict.md``, ``verdict.json``, ``cases.csv``, ``measures.csv`` and ``picks.png``."""
+def task_markdown(table: pd.DataFrame, top: float = TOP_FRACTION) -> str:
+    """The verdict against the task truth: per task, which static score predicts it best, and
+    each ground-free measure's Spearman with it and the task rank of its pick."""
+    lines = []
+    for task, g in table.groupby("task", sort=False):
+        label = TASK_LABELS.get(task, task)
+        static = g[g["kind"] == "static"].sort_values("spearman_median", ascending=False)
+        measures = g[g["kind"] == "measure"].sort_values("spearman_median", ascending=False)
+        n_cases = int(g["cases"].max())
+        winners = measures[measures["generalises"]]
+        lead = [f"### Against {label} ({task})", ""]
+        if len(static):
+            best = static.iloc[0]
+            lead.append(f"Of the static truth scores, {best['label']} predicts {label} best (Spearman median "
+                        f"{_num(best['spearman_median'], '+.2f')}, worst {_num(best['spearman_worst'], '+.2f')}).")
+        if len(winners):
+            lead.append(f"Within the best {top:.0%} by {label} in every one of the {n_cases} cases: "
+                        + ", ".join(winners["label"]) + ".")
+        elif len(measures):
+            best = measures.sort_values(["cases_within_top", "pick_top_worst"], ascending=[False, True]).iloc[0]
+            lead.append(f"No ground-free measure picks a map within the best {top:.0%} by {label} in every one of "
+                        f"the {n_cases} cases; the closest, {best['label']}, does so in {best['cases_within_top']} "
+                        f"of {best['cases']} (worst pick in the best {best['pick_top_worst']:.0%}).")
+        lines += lead + ["", "| judged | kind | Spearman median | Spearman worst | pick: median top | pick: worst top "
+                         f"| cases in best {top:.0%} |", "|---|---|---|---|---|---|---|"]
+        for r in pd.concat([static, measures]).itertuples():
+            lines.append(f"| {r.label} | {'static truth' if r.kind == 'static' else r.origin} "
+                         f"| {_num(r.spearman_median, '+.2f')} | {_num(r.spearman_worst, '+.2f')} "
+                         f"| {_num(r.pick_top_median, '.1%')} | {_num(r.pick_top_worst, '.1%')} "
+                         f"| {r.cases_within_top} of {r.cases} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_study(out_dir: Path, table: pd.DataFrame, rows: pd.DataFrame, task_table: pd.DataFrame | None = None,
+                task_rows: pd.DataFrame | None = None) -> dict[str, Path]:
+    """Write ``verdict.md``, ``verdict.json``, ``cases.csv``, ``measures.csv`` and ``picks.png``; with
+    task truth columns in the results, ``task.csv`` and ``task_cases.csv`` too, and the verdict
+    against the task truth first in ``verdict.md``."""
     paths = {"markdown": out_dir / "verdict.md", "json": out_dir / "verdict.json",
              "cases": out_dir / "cases.csv", "measures": out_dir / "measures.csv", "figure": out_dir / "picks.png"}
-    paths["markdown"].write_text(verdict_markdown(table, rows))
+    has_task = task_table is not None and len(task_table) > 0
+    markdown = verdict_markdown(table, rows)
+    if has_task:
+        markdown = ("## Against the task truth (what a robot can do with the map)\n\n" + task_markdown(task_table)
+                    + "\n## Against the static truth (observable map score)\n\n" + markdown)
+    paths["markdown"].write_text(markdown)
     paths["json"].write_text(json.dumps({"top_fraction": TOP_FRACTION, "measures": table.to_dict("records"),
-                                         "cases": rows.to_dict("records")}, indent=1, default=float))
+                                         "cases": rows.to_dict("records"),
+                                         "task": task_table.to_dict("records") if has_task else []},
+                                        indent=1, default=float))
     rows.to_csv(paths["cases"], index=False)
     table.to_csv(paths["measures"], index=False)
+    if has_task:
+        paths["task"], paths["task_cases"] = out_dir / "task.csv", out_dir / "task_cases.csv"
+        task_table.to_csv(paths["task"], index=False)
+        task_rows.to_csv(paths["task_cases"], index=False)
     pick_figure(table, rows, paths["figure"])
     return paths

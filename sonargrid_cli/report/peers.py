@@ -14,8 +14,7 @@ import math
 import numpy as np
 import pandas as pd
 
-from ..fusion import rules
-from ..models import MODELS, make_model
+from ..models import MODELS
 from .document import Figure, Section, Table, Text
 
 #: Ground-free measures and the direction each prefers (as the report's truth section reads them).
@@ -90,11 +89,6 @@ def verdict(entries: list[dict]) -> str:
     return text.strip()
 
 
-def _map(inputs, model: str, fusion: str, params: dict) -> np.ndarray:
-    rule, options = rules.parse_label(fusion)
-    return rule.build(inputs.tables["a"], make_model(model, **params), **options).posterior()
-
-
 def peers_section(run, source, figure_path) -> Section | None:
     """The comparison section, or None when the results hold fewer than two model/fusion combinations."""
     if len(combinations(run.results)) < 2 or "map_score" not in run.results:
@@ -115,9 +109,8 @@ def peers_section(run, source, figure_path) -> Section | None:
     s.add(Table("Best and default observable map score per model and rule; picks as score (true rank)",
                 ("model", "fusion", "maps", "best", "default", *measures), rows))
     s.add(Text(verdict(entries), "verdict"))
-    inputs = source.inputs()
     panels = [(f"{e['model']} / {e['fusion']}: {e['best_score']:.0f}",
-               _map(inputs, e["model"], e["fusion"], e["best_params"])) for e in entries]
+               source.for_params(e["best_params"], e["model"], e["fusion"])) for e in entries]
     s.add(Figure(_figure(panels, source.grid(), figure_path("peers_best_maps")),
                  "The best map of each model under each rule (observable map score in the title)."))
     return s

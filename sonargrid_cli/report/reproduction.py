@@ -38,9 +38,14 @@ def _gap_text(gap: float, where: str) -> str:
 
 
 def reproduction_section(results: pd.DataFrame, bins: int) -> Section | None:
-    """The section, or None when the run is not a sweep of the paper's five parameters."""
+    """The section, or None when the run is not a sweep of the paper's five parameters, or when
+    its rule keeps no VSDNS (Dempster-Shafer, HIMM: the column is NaN)."""
     frame = results[results["error"].isna()] if "error" in results else results
     if not all(c in frame for c in (*rep.PARAMETERS, "vsdns")) or len(frame) < 2:
+        return None
+    finite = {c: int(np.isfinite(frame[c].to_numpy(dtype=float)).sum()) for c in ("vsdns", "vsdns_seen")
+              if c in frame}
+    if finite["vsdns"] < 2:
         return None
     s = Section("reproduction", "3b. The paper's numbers reproduced? (Tables 1 and 2, Figures 9 and 10)")
     s.add(Text("The paper defines VSDNS over an L x M x N array, one layer per reading, a reading leaving 0 in "
@@ -49,7 +54,7 @@ def reproduction_section(results: pd.DataFrame, bins: int) -> Section | None:
                "is set against the paper's printed values; the last column is the largest gap between a "
                "parameter of ours and the paper's, as a share of that parameter's swept range (exact: the "
                "paper's set). 2·P3 is shown as the paper prints it."))
-    variants = [c for c in ("vsdns", "vsdns_seen") if c in frame]
+    variants = [c for c in ("vsdns", "vsdns_seen") if finite.get(c, 0) >= 2]
     summary = []
     rows = []
     for column in variants:

@@ -188,7 +188,9 @@ class MapSource:
     """Posterior maps of a run: from ``maps.npy`` when kept, else rebuilt from the logs.
 
     Rebuilding prepares the sweep's inputs once (logs, grid, geometry tables), on
-    first need. Maps are cached by parameter set.
+    first need, and builds each map as the sweep did: the row's model under the row's
+    fusion rule (``fusion.rules``; a run from before the ``model``/``fusion`` columns is
+    its config's model under Bayes). Maps are cached by (model, rule label, parameters).
     """
 
     def __init__(self, run: Run):
@@ -223,25 +225,47 @@ class MapSource:
     def grid(self) -> Grid:
         return self.run.grid if self.run.grid is not None else self.inputs().grid
 
+    def default_combination(self) -> tuple[str, str]:
+        """The (model, rule label) of the report's paper sections: the results' first pair, or
+        the config's model under Bayes for results without those columns."""
+        from .peers import combinations
+
+        pairs = combinations(self.run.results)
+        return (str(pairs[0][0]), str(pairs[0][1])) if pairs else (self.run.model, "bayes")
+
     def for_point(self, point: int) -> np.ndarray:
         """The map of sweep point ``point`` (its ``point`` column value)."""
         if self._stack is not None and 0 <= point < self._stack.shape[0]:
             m = np.asarray(self._stack[point], dtype=np.float64)
             if np.isfinite(m).all():
                 return m
-        row = self.run.results.loc[self.run.results["point"] == point]
+        results = self.run.results
+        row = results.loc[results["point"] == point]
         if row.empty:
             raise SonargridError(f"point {point} is not in the results")
-        return self.for_params({p: float(row.iloc[0][p]) for p in self.run.parameters})
+        row = row.iloc[0]
+        model = str(row["model"]) if "model" in row and isinstance(row["model"], str) else self.run.model
+        fusion = str(row["fusion"]) if "fusion" in row and isinstance(row["fusion"], str) else "bayes"
+        if model not in MODEL_PARAMETERS:
+            raise SonargridError(f"point {point}: unknown model {model!r}")
+        params = {p: float(row[p]) for p in MODEL_PARAMETERS[model] if p in row and row[p] == row[p]}
+        return self.for_params(params, model, fusion)
 
-    def for_params(self, params: dict) -> np.ndarray:
-        """The map of any parameter set the sweep's tables serve (e.g. Table 1's mean set)."""
-        key = tuple(sorted((k, round(float(v), 12)) for k, v in params.items()))
+    def for_params(self, params: dict, model: str | None = None, fusion: str | None = None) -> np.ndarray:
+        """The map of any parameter set the sweep's tables serve (e.g. Table 1's mean set) under
+        ``model`` and the rule ``fusion`` (a label, e.g. ``himm+gro``); both default to
+        :meth:`default_combination`."""
+        if model is None or fusion is None:
+            default_model, default_fusion = self.default_combination()
+            model = default_model if model is None else model
+            fusion = default_fusion if fusion is None else fusion
+        key = (model, fusion, tuple(sorted((k, round(float(v), 12)) for k, v in params.items())))
         if key not in self._cache:
-            from ..maps import build_map
+            from ..fusion import rules
             from ..models import make_model
 
-            model = make_model(self.run.model, **params)
-            self._cache[key] = build_map(self.inputs().tables["a"], model).posterior()
+            rule, options = rules.parse_label(fusion)
+            built = rule.build(self.inputs().tables["a"], make_model(model, **params), moments=False, **options)
+            self._cache[key] = built.posterior()
             self.rebuilt += 1
         return self._cache[key]

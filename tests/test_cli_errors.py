@@ -355,6 +355,7 @@ def test_file_size_limit_is_named_with_its_file(tmp_path):
     (["simulate", "--duration", "5"], ["No such option", "--duration"]),
     (["map"], ["Missing argument", "LOG"]),
     (["report", "--bins", "0"], ["'--bins'", "0 is not in the range"]),
+    (["report", "--bins", "1000000001"], ["'--bins'", "1000000001 bins is more than 10000"]),
     (["map", "a", "b", "c", "d"], ["unexpected extra arguments", "b c d"]),
 ])
 def test_usage_errors_end_in_a_line_that_explains_itself(args, words):

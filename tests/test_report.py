@@ -22,6 +22,7 @@ from sonargrid_cli.sweep import load_config, run_sweep
 
 from .synthetic import ROOM_WORLD, room_log
 from .conftest import one_line_error
+from .spoiled import lying_header_npy, torn_header_npy
 
 PARAMS = ["p1", "p2", "p3", "p4", "p5"]
 SECTIONS = ["1. The sensor models", "2. Standard against proposed (Figure 6)",
@@ -377,7 +378,7 @@ def test_corrupt_chunk_without_results_is_one_line(reported, tmp_path):
     assert "unreadable chunk" in line
 
 
-@pytest.mark.parametrize("content", [b"", b"\x93NUMPY garbage", None])
+@pytest.mark.parametrize("content", [b"", b"\x93NUMPY garbage", None, torn_header_npy(), lying_header_npy()])
 def test_corrupt_run_truth_is_one_line(reported, tmp_path, content):
     run = _bare_copy(reported, tmp_path)
     if content is None:
@@ -387,3 +388,20 @@ def test_corrupt_run_truth_is_one_line(reported, tmp_path, content):
     line = one_line_error(CliRunner().invoke(main, ["report", str(run), "--out", str(tmp_path / "rep")]),
                           run / "truth.npy")
     assert "true map" in line
+
+
+def test_bins_beyond_the_configs_bound_are_refused_before_writing(reported, tmp_path):
+    from sonargrid_cli.errors import ParameterError, SonargridError
+    from sonargrid_cli.sweep.config import MAX_BINS
+
+    run = _bare_copy(reported, tmp_path)
+    (tmp_path / "cfg").mkdir()
+    config = make_config(tmp_path / "cfg")
+    config.write_text(config.read_text().replace("jobs: 2", f"metrics: {{bins: {MAX_BINS + 1}}}"))
+    with pytest.raises(SonargridError, match="bins"):  # the config's own bound
+        load_config(config)
+    config.write_text(config.read_text().replace(f"bins: {MAX_BINS + 1}", f"bins: {MAX_BINS}"))
+    assert load_config(config).metrics.bins == MAX_BINS
+    with pytest.raises(ParameterError, match=f"1..{MAX_BINS}"):
+        build_report(run, tmp_path / "rep", bins=MAX_BINS + 1)
+    assert not (tmp_path / "rep").exists()

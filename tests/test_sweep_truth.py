@@ -9,6 +9,7 @@ from sonargrid_cli.sweep.truth import truth_on_grid
 
 from .conftest import one_line_error
 from .synthetic import ROOM_WORLD
+from .spoiled import lying_header_npy, torn_header_npy
 from .test_sweep_run import make_config
 from .test_sweep_store import manifest, sweep
 
@@ -70,6 +71,8 @@ def test_a_raster_that_covers_no_cell_of_the_grid_is_refused(tmp_path, origin):
     (b"", "not a truth raster"),
     (b"\x93NUMPY\x01\x00garbage", "not a truth raster"),
     (b"this is text", "not a truth raster"),
+    (torn_header_npy(), "torn .npy header"),
+    (lying_header_npy(), "not a truth raster"),
 ])
 def test_an_empty_or_corrupt_npy_is_one_line(tmp_path, content, word):
     path = raster(tmp_path, one_cell())

@@ -11,11 +11,21 @@ from .common import one_line_errors
 DEFAULT_RUN_DIR = Path("runs") / "paper"
 
 
+def _bins(ctx, param, value):
+    from ..sweep.config import MAX_BINS  # here, not at import: `sonargrid --help` stays light
+
+    if value is not None and value > MAX_BINS:
+        raise click.BadParameter(f"{value} bins is more than {MAX_BINS} (the bound of the config's "
+                                 "metrics.bins)", ctx=ctx, param=param)
+    return value
+
+
 @click.command("report")
 @click.argument("run_dir", required=False, type=click.Path(path_type=Path))
 @click.option("--out", type=click.Path(path_type=Path, file_okay=False),
               help="Report directory (default: RUN_DIR/report).")
-@click.option("--bins", type=click.IntRange(min=1), help="VSDNS histogram bins (default: the config's, 14).")
+@click.option("--bins", type=click.IntRange(min=1), callback=_bins,
+              help="VSDNS histogram bins, at most 10000 (default: the config's, 14).")
 @click.option("--force", is_flag=True,
               help="Write into an existing --out that is not a report (its index.html and figures/*.png are replaced).")
 @one_line_errors

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..errors import InputError, SonargridError
+from ..errors import InputError, ParameterError, SonargridError
 from ..metrics import map_score, split_truth
 from . import figures_models, figures_sweep
 from .document import Document, Figure, Pre, Section, Table, Text
@@ -78,6 +78,21 @@ def first_combination(run: Run) -> Run:
     return dataclasses.replace(run, results=rows.reset_index(drop=True), n_points=len(rows))
 
 
+def _checked_bins(bins: int | None, run: Run) -> int:
+    """The histogram's bins: ``bins``, else the run config's (14 by default), in 1..MAX_BINS."""
+    from ..sweep.config import MAX_BINS
+
+    if bins is not None:
+        if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or not 1 <= bins <= MAX_BINS:
+            raise ParameterError(f"bins must be an integer in 1..{MAX_BINS} (got {bins!r})")
+        return int(bins)
+    value = (run.config.get("metrics") or {}).get("bins", 14)
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_BINS:
+        raise InputError(run.dir / "config.yaml", f"metrics.bins must be an integer in 1..{MAX_BINS} "
+                         f"(got {value!r})")
+    return value
+
+
 class _Builder:
     def __init__(self, run: Run, out_dir: Path, bins: int | None):
         self.all_run = run  # every model x rule of the sweep: the Peers section compares them
@@ -87,7 +102,7 @@ class _Builder:
         self.fig_dir.mkdir(parents=True, exist_ok=True)
         for old in self.fig_dir.glob("*.png"):
             old.unlink()
-        self.bins = int(bins or (run.config.get("metrics") or {}).get("bins", 14))
+        self.bins = _checked_bins(bins, run)
         self.source = MapSource(run)
         self.summary: dict = {}
         self.notes: list[str] = []
@@ -550,6 +565,7 @@ def build_report(run_dir: str | Path, out_dir: str | Path | None = None, bins: i
         When ``run_dir`` is not a run directory, or ``out_dir`` is a directory this did not write.
     """
     run = open_run(run_dir)
+    bins = _checked_bins(bins, run)  # before anything is written
     default = run.dir / "report"
     out = Path(out_dir) if out_dir is not None else default
     if not force:

@@ -128,10 +128,12 @@ def _refuse_unprepared(run_dir: Path, manifest_path: Path) -> None:
 
 def _read_truth(path: Path) -> np.ndarray:
     """The run's copy of the true map: a 2-D numeric grid."""
+    from ..npyfile import load_npy
+
     try:
-        truth = np.load(path)
-    except (OSError, ValueError, EOFError) as exc:  # empty, torn, pickled or not .npy at all
-        raise InputError(path, f"unreadable true map: {exc}") from None
+        truth = load_npy(path)
+    except InputError as exc:  # empty, torn, pickled, a lying header or not .npy at all
+        raise InputError(path, f"unreadable true map: {exc.reason}") from None
     if not isinstance(truth, np.ndarray) or truth.ndim != 2 or truth.dtype.kind not in "biuf":
         raise InputError(path, "not a true map (expected a 2-D numeric array)")
     return truth
@@ -198,10 +200,12 @@ class MapSource:
         self._stack = None
         path = run.dir / "maps.npy"
         if path.exists():
+            from ..npyfile import load_npy
+
             try:
-                self._stack = np.load(path, mmap_mode="r")
-            except (OSError, ValueError):
-                run.notes.append("maps.npy is unreadable; maps were rebuilt from the logs")
+                self._stack = load_npy(path, mmap=True)
+            except InputError as exc:
+                run.notes.append(f"maps.npy is unreadable ({exc.reason}); maps were rebuilt from the logs")
         self._inputs = None
         self._config = None
         self._cache: dict[tuple, np.ndarray] = {}

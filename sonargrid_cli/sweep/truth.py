@@ -101,11 +101,12 @@ def _finite(v) -> bool:
 
 
 def _load_raster(path: Path) -> np.ndarray:
+    from ..npyfile import load_npy
+
     try:
-        raster = np.load(path, mmap_mode="r", allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:  # empty, truncated, not a .npy, a pickled object
-        reason = (str(exc).splitlines() or [type(exc).__name__])[0]
-        raise InputError(path, f"not a truth raster (a 2-D .npy array): {reason}") from None
+        raster = load_npy(path, mmap=True)
+    except InputError as exc:  # empty, truncated, a torn header, not a .npy, a pickled object
+        raise InputError(path, f"not a truth raster (a 2-D .npy array): {exc.reason}") from None
     if not isinstance(raster, np.ndarray) or raster.ndim != 2 or 0 in raster.shape:
         raise InputError(path, f"a truth raster must be a non-empty 2-D array (got shape {np.shape(raster)})")
     if not (np.issubdtype(raster.dtype, np.number) or raster.dtype == bool):

@@ -170,3 +170,91 @@ def test_data_mismatches_name_file_line_and_column(tmp_path, poses, ranges, word
 def test_only_no_reading_cells_is_an_error(tmp_path):
     ranges = "t_us;front;left\n500000;-;-\n"
     spec_error(tmp_path, BASE, "ranges.csv", "no readings", ranges=ranges)
+
+
+# ------------------------------------------------------------ hardening (issue 20)
+
+def _inputs(tmp_path):
+    spec = write(tmp_path, BASE, **{"poses.txt": POSES, "ranges.csv": RANGES})
+    return spec, {p: p.read_bytes() for p in tmp_path.iterdir()}
+
+
+@pytest.mark.parametrize("target, role", [
+    ("spec.yaml", "SPEC"), ("poses.txt", "the spec's poses file"), ("ranges.csv", "the spec's ranges file"),
+    ("link-to-poses", "the spec's poses file"), ("hard-link-to-ranges", "the spec's ranges file"),
+    ("./sub/../ranges.csv", "the spec's ranges file"),
+])
+def test_out_may_not_be_an_input_even_with_force(tmp_path, target, role):
+    spec, before = _inputs(tmp_path)
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "link-to-poses").symlink_to(tmp_path / "poses.txt")
+    (tmp_path / "hard-link-to-ranges").hardlink_to(tmp_path / "ranges.csv")
+    out = tmp_path / target
+    line = one_line_error(run_cli("import", "table", spec, "--out", out, "--force"), str(out),
+                          f"--out and {role} are the same file")
+    assert "--force" not in line or "own file" in line
+    assert {p: p.read_bytes() for p in before} == before  # every input as it was
+
+
+def test_out_may_not_be_the_specs_robot_profile(tmp_path):
+    from sonargrid_cli.logs.robots import ROBOTS_DIR
+
+    (tmp_path / "bot.yaml").write_bytes((ROBOTS_DIR / "amigo.yaml").read_bytes())
+    lines = [line for line in BASE.splitlines() if "robot_name" not in line and "max_range_mm" not in line]
+    spec = write(tmp_path, "\n".join(lines).replace("sonars: [[100, 0, 0], [0, 100, 90]]", "robot: bot.yaml"),
+                 **{"poses.txt": POSES, "ranges.csv": RANGES})
+    profile = (tmp_path / "bot.yaml").read_bytes()
+    one_line_error(run_cli("import", "table", spec, "--out", tmp_path / "bot.yaml", "--force"),
+                   "--out and the spec's robot profile are the same file")
+    assert (tmp_path / "bot.yaml").read_bytes() == profile
+    result = run_cli("import", "table", spec, "--out", tmp_path / "x.sonarlog")
+    assert result.exit_code == 0, result.output
+
+
+def test_rosbag_out_may_not_be_the_bag(tmp_path):
+    bag = tmp_path / "run.bag"
+    bag.write_bytes(b"#ROSBAG V2.0\n not really")
+    one_line_error(run_cli("import", "rosbag", bag, "--out", bag, "--force"), str(bag),
+                   "--out and BAG are the same file")
+    assert bag.read_bytes() == b"#ROSBAG V2.0\n not really"
+
+
+@pytest.mark.parametrize("poses, words", [
+    (POSES.replace("1.0   1.0 0.0 0.0", "1.0   1e300 0.0 0.0"), ("poses.txt:2:", "column 1", "1e300", "beyond")),
+    (POSES.replace("1.0   1.0 0.0 0.0", "1.0   1.0 -1e12 0.0"), ("poses.txt:2:", "column 2", "-1e12", "beyond")),
+    # within the file's bound, but farther from the first pose than a map holds (10 km)
+    (POSES.replace("2.0   1.0 0.0", "2.0   7100.0 7100.0"), ("poses.txt:3:", "columns 1, 2", "(7100.0, 7100.0)",
+                                                         "from the first pose (line 1)", "10000 m")),
+])
+def test_a_pose_map_would_refuse_is_refused_at_import(tmp_path, poses, words):
+    spec_error(tmp_path, BASE, *words, poses=poses)
+
+
+def test_far_but_steady_coordinates_import_as_near_ones(tmp_path):
+    """Poses 500 km from the file's origin (a map projection's) are fine: the log is in the start frame."""
+    far = "\n".join(" ".join([t, str(float(x) + 5e5), str(float(y) - 3e5), th])
+                    for t, x, y, th in (line.split() for line in textwrap.dedent(POSES).strip().splitlines()))
+    _, near = import_table(write(tmp_path, BASE, **{"poses.txt": POSES, "ranges.csv": RANGES}))
+    _, moved = import_table(write(tmp_path, BASE, **{"poses.txt": far + "\n", "ranges.csv": RANGES}))
+    np.testing.assert_allclose(moved[["x_mm", "y_mm"]], near[["x_mm", "y_mm"]], atol=0.1)
+
+
+@pytest.mark.parametrize("poses, ranges, words", [
+    # a torn last-but-one row: its left cell was read as empty, which no_reading '' would drop
+    (POSES, RANGES.replace("1500000;max;1200", "1500000;max"), ("ranges.csv:3:", "2 fields",
+                                                                "the header line has 3", "short")),
+    (POSES, RANGES.replace("500000;800;-", "500000"), ("ranges.csv:2:", "1 fields", "the header line has 3")),
+    (POSES.replace("1.0   1.0 0.0 0.0", "1.0   1.0 0.0"), RANGES, ("poses.txt:2:", "3 fields",
+                                                                 "the first data line has 4")),
+])
+def test_a_short_row_is_an_error_with_its_line(tmp_path, poses, ranges, words):
+    spec = BASE.replace('no_reading: ["-"]', 'no_reading: ["-", ""]')
+    spec_error(tmp_path, spec, *words, poses=poses, ranges=ranges)
+
+
+def test_quoted_fields_and_trailing_comments_count_as_pandas_reads_them(tmp_path):
+    spec = BASE.replace('      no_echo: [-1, "max"]', '      comment: "#"\n      no_echo: [-1, "max"]')
+    ranges = RANGES.replace("500000;800;-", '"500000";"800";- # fired once').replace("1200", '"1200"')
+    _, frame = import_table(write(tmp_path, spec, **{"poses.txt": POSES, "ranges.csv": ranges}))
+    _, plain = import_table(write(tmp_path, BASE, **{"poses.txt": POSES, "ranges.csv": RANGES}))
+    assert frame.equals(plain)

@@ -111,7 +111,10 @@ def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, st
       sonargrid import rosbag run2/ --out run2.sonarlog --robot p3dx \\
           --range-topics '/sonar/*' --sonar-map sonar_front=3
     """
+    from ..record.outputs import check_distinct
+
     _check_out(out, force)  # before reading the bag
+    check_distinct({"--out": out}, {"BAG": bag, **({"--robot": Path(robot)} if Path(robot).suffix else {})})
     profile = load_robot(robot)
     options = RosbagImportOptions(pose_topic=pose_topic, sonar_topic=sonar_topic,
                                   range_topics=range_topics, sonar_map=sonar_map, stamps=stamps,
@@ -155,8 +158,13 @@ def table(spec, out, force, start_pose):
     Example:
       sonargrid import table configs/imports/table-example.yaml --out example.sonarlog
     """
+    from ..imports.table_spec import load_table_spec
+    from ..record.outputs import check_distinct
+
     _check_out(out, force)
-    header, frame = import_table(spec)
+    loaded = load_table_spec(spec)
+    check_distinct({"--out": out}, loaded.inputs())  # even with --force: never write over an input
+    header, frame = import_table(loaded)
     if start_pose is not None:
         header["start_pose"] = list(start_pose)
     make_dir(out.parent)

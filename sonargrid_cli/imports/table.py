@@ -75,15 +75,49 @@ def read_table(table: TableFile) -> Table:
             raise InputError(table.path, f"the header names column {dup!r} twice", header_line)
         if not kept:
             raise InputError(table.path, "no data rows after the header line", header_line)
+    # pandas reads the missing cells of a short (torn) row as empty ones, which no_reading may
+    # then drop without a word: a row must have every field, as a wider row is refused
+    width = len(names) if names is not None else _fields(table, kept[0][1])
+    for n, line in kept:
+        fields = _fields(table, line)
+        if fields < width:
+            against = "the header line has" if names is not None else "the first data line has"
+            raise InputError(table.path, f"{fields} fields, but {against} {width} (a short or torn row)", n)
     lines = np.array([n for n, _ in kept], dtype=np.int64)
     cells = _split(table, [line for _, line in kept], lines)  # as wide as its first line
     if names is not None:
         if cells.shape[1] > len(names):
             raise InputError(table.path, f"{cells.shape[1]} fields, but the header line has {len(names)}",
                              int(lines[0]))
-        cells = cells.reindex(columns=range(len(names)), fill_value="")  # short rows: empty cells
+        cells = cells.reindex(columns=range(len(names)), fill_value="")  # every row is checked as wide
         cells.columns = names
     return Table(table.path, cells, lines, header_line)
+
+
+def _fields(table: TableFile, line: str) -> int:
+    """How many fields pandas splits ``line`` into (quotes and a trailing comment as it reads them)."""
+    if table.delimiter == r"\s+":
+        return len(_uncommented(line, table.comment).split())
+    if '"' not in line and not (table.comment and table.comment in line):
+        return line.count(table.delimiter) + 1  # the common case, without parsing
+    import csv
+
+    row = next(csv.reader([_uncommented(line, table.comment)], delimiter=table.delimiter,
+                          skipinitialspace=True), [])
+    return len(row)
+
+
+def _uncommented(line: str, comment: str | None) -> str:
+    """``line`` up to its first comment character outside double quotes."""
+    if not comment:
+        return line
+    quoted = False
+    for i, ch in enumerate(line):
+        if ch == '"':
+            quoted = not quoted
+        elif ch == comment and not quoted:
+            return line[:i]
+    return line
 
 
 def _split(table: TableFile, lines: list[str], line_numbers=None) -> pd.DataFrame:
@@ -151,8 +185,8 @@ def sonar_ranges(table: Table, column, spec: TableSpec) -> tuple[np.ndarray, np.
     return np.where(no_reading, np.nan, ranges), no_echo
 
 
-def import_table(spec_path: str | Path) -> tuple[dict, pd.DataFrame]:
-    """Read the files a spec names into a sonar log's header and rows.
+def import_table(spec_path: str | Path | TableSpec) -> tuple[dict, pd.DataFrame]:
+    """Read the files a spec (its path, or the spec already loaded) names into a sonar log's header and rows.
 
     Raises
     ------
@@ -161,7 +195,7 @@ def import_table(spec_path: str | Path) -> tuple[dict, pd.DataFrame]:
         non-numeric value, times that repeat or go back, ranges outside the poses'
         time span), naming the data file, the line and the column.
     """
-    spec = load_table_spec(spec_path)
+    spec = spec_path if isinstance(spec_path, TableSpec) else load_table_spec(spec_path)
     poses_table = read_table(spec.poses)
     ranges_table = poses_table if spec.ranges == spec.poses else read_table(spec.ranges)
 
@@ -170,6 +204,7 @@ def import_table(spec_path: str | Path) -> tuple[dict, pd.DataFrame]:
     poses = np.column_stack((numbers(poses_table, spec.pose_columns["x"]) * xy_scale / 1000.0,
                              numbers(poses_table, spec.pose_columns["y"]) * xy_scale / 1000.0,
                              numbers(poses_table, spec.pose_columns["th"]) * th_scale))
+    _check_pose_bounds(poses_table, spec, poses)
     t_range = increasing_times(ranges_table, spec.time_column, spec.range_scale[0])
     _check_within_poses(ranges_table, spec, t_range, poses_table, t_pose)
 
@@ -191,6 +226,33 @@ def import_table(spec_path: str | Path) -> tuple[dict, pd.DataFrame]:
                         round(float(np.degrees(poses[0, 2])), 3)],
     )
     return header, frame
+
+
+#: |x|, |y| of a pose in the file at most, m: beyond, float64 no longer holds the log's 0.1 mm.
+MAX_POSE_M = 1.0e9
+
+
+def _check_pose_bounds(table: Table, spec: TableSpec, poses: np.ndarray) -> None:
+    """Every pose where a log can hold it: within MAX_POSE_M in the file, and within the
+    MAX_COORDINATE_M that ``map`` accepts of the first pose (the log's start frame)."""
+    from ..geometry.grid import MAX_COORDINATE_M
+
+    for k, axis in ((0, "x"), (1, "y")):
+        column = spec.pose_columns[axis]
+        beyond = np.abs(poses[:, k]) > MAX_POSE_M
+        if beyond.any():
+            row = int(np.argmax(beyond))
+            raise InputError(table.path, f"column {column!r}: {table.column(column).iloc[row][:40]} is "
+                             f"{abs(poses[row, k]):.3g} m, beyond the {MAX_POSE_M:g} m a pose may be",
+                             table.where(row))
+    distance = np.hypot(poses[:, 0] - poses[0, 0], poses[:, 1] - poses[0, 1])  # as in the start frame
+    far = distance > MAX_COORDINATE_M
+    if far.any():
+        row = int(np.argmax(far))
+        x, y = (table.column(spec.pose_columns[a]).iloc[row][:40] for a in ("x", "y"))
+        raise InputError(table.path, f"columns {spec.pose_columns['x']!r}, {spec.pose_columns['y']!r}: the pose "
+                         f"({x}, {y}) is {distance[row]:.3g} m from the first pose (line {table.where(0)}), "
+                         f"beyond the {MAX_COORDINATE_M:g} m a map can hold", table.where(row))
 
 
 def _check_within_poses(ranges: Table, spec: TableSpec, t_range: np.ndarray, poses: Table,

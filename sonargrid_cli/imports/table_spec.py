@@ -50,6 +50,15 @@ class TableSpec:
     range_scale: tuple[float, float]  # t -> s, range -> mm
     no_echo: tuple  # sentinels (str, compared case-insensitively, or float), in the file's units
     no_reading: tuple
+    robot_file: Path | None = None  # the robot profile's YAML file, when the spec names one
+
+    def inputs(self) -> dict[str, Path]:
+        """Every file this spec reads, by how a message names it: the output may be none of them."""
+        files = {"SPEC": self.path, "the spec's poses file": self.poses.path,
+                 "the spec's ranges file": self.ranges.path}
+        if self.robot_file is not None:
+            files["the spec's robot profile"] = self.robot_file
+        return files
 
 
 def load_table_spec(path: str | Path) -> TableSpec:
@@ -62,6 +71,7 @@ def load_table_spec(path: str | Path) -> TableSpec:
             raise doc.error((), f"missing the key '{key}'")
     base = Path(path).parent
     robot = _robot(doc, data, base)
+    robot_file = base / data["robot"] if "robot" in data and Path(data["robot"]).suffix else None
     lookup = data.get("pose_lookup", "interpolate")
     if lookup not in POSE_LOOKUPS:
         raise doc.error(("pose_lookup",), f"must be one of {', '.join(POSE_LOOKUPS)} (got {lookup!r})")
@@ -100,7 +110,7 @@ def load_table_spec(path: str | Path) -> TableSpec:
     if both:
         raise doc.error(("ranges", "no_reading"), f"{sorted(both)[0]} is also in no_echo")
     return TableSpec(Path(path), robot, lookup, pose_file, pose_columns, pose_scale, range_file, time_column,
-                     sonar_columns, range_scale, no_echo, no_reading)
+                     sonar_columns, range_scale, no_echo, no_reading, robot_file)
 
 
 # ---------------------------------------------------------------------------- checks

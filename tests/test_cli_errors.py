@@ -378,3 +378,55 @@ def test_map_keeps_existing_outputs_without_force(tmp_path):
     assert np.load(npy).ndim == 2 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not [p.name for p in tmp_path.iterdir() if ".tmp-" in p.name]  # written whole, renamed into place
     one_line_error(run("map", log, "--npy", npy, "--png", npy, "--force"), "is also --npy", code=2)
+
+
+_FSIZE_SWEEP_CHILD = """
+import resource, signal, sys
+import numpy as np
+from click.testing import CliRunner
+from sonargrid_cli.atomic import write_atomically
+from sonargrid_cli.cli import main
+from sonargrid_cli.sweep.store import _atomic_write, RunWriteError
+
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (8192, resource.RLIM_INFINITY))
+config, out = sys.argv[1], sys.argv[2]
+result = CliRunner().invoke(main, ["sweep", config, "--out", out + "/run"])
+print(result.exit_code)
+print(result.stderr.strip().splitlines()[-1])
+try:
+    write_atomically(out + "/map.npy", lambda f: np.save(f, np.zeros(100_000)))
+except OSError as exc:
+    print(f"{exc.filename}: {exc.strerror}")
+try:
+    _atomic_write(__import__("pathlib").Path(out + "/maps.npy"), lambda p: np.save(open(p, "wb"), np.zeros(100_000)))
+except RunWriteError as exc:
+    print(exc)
+"""
+
+
+def test_a_sweep_cut_short_by_the_file_size_limit_names_the_file(tmp_path):
+    import subprocess
+    import sys
+
+    from .test_report import make_config
+
+    config = make_config(tmp_path, steps=30)
+    done = subprocess.run([sys.executable, "-c", _FSIZE_SWEEP_CHILD, str(config), str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-800:]
+    code, line, atomic, store = done.stdout.splitlines()
+    assert code == "1" and line.startswith(f"Error: {tmp_path}/run/") and "internal error" not in line
+    assert line.endswith(".npy: file size limit exceeded"), line  # a table array, named
+    assert atomic == f"{tmp_path}/map.npy: file size limit exceeded"
+    assert store.startswith(f"{tmp_path}/maps.npy: cannot write (file size limit exceeded)"), store
+
+
+def test_simulate_of_a_world_too_large_for_its_true_map_names_world_and_resolution(tmp_path):
+    world = tmp_path / "km.yaml"
+    world.write_text("name: km\nwalls:\n  - {points: [[0, 0], [1000, 0], [1000, 1000], [0, 1000], [0, 0]]}\n")
+    out = tmp_path / "sim"
+    line = one_line_error(run("simulate", world, "--out", out, "--runs", "1"), f"{world}: ", "--resolution 0.05",
+                          "too large")
+    assert line.startswith(f"Error: {world}: ")
+    assert not out.exists()

@@ -405,3 +405,85 @@ def test_bins_beyond_the_configs_bound_are_refused_before_writing(reported, tmp_
     with pytest.raises(ParameterError, match=f"1..{MAX_BINS}"):
         build_report(run, tmp_path / "rep", bins=MAX_BINS + 1)
     assert not (tmp_path / "rep").exists()
+
+
+# ------------------------------------------------------------ hardening (issue 20)
+
+def _report_error(run, tmp_path, *words):
+    return one_line_error(CliRunner().invoke(main, ["report", str(run), "--out", str(tmp_path / "rep")]), *words)
+
+
+def _rewrite(run, frame):
+    frame.to_parquet(run / "results.parquet", index=False)
+    return run / "results.parquet"
+
+
+def test_results_holding_every_point_twice_are_refused(reported, tmp_path):
+    run = _bare_copy(reported, tmp_path)
+    frame = reported[3]
+    path = _rewrite(run, pd.concat([frame, frame.iloc[::-1]], ignore_index=True))
+    first = int(frame["point"].iloc[0])
+    _report_error(run, tmp_path, path, f"holds point {first} 2 times", f"{2 * len(frame)} rows, {len(frame)} points")
+    path = _rewrite(run, pd.concat([frame, frame.iloc[[5]]], ignore_index=True))  # one point twice
+    _report_error(run, tmp_path, path, f"holds point {int(frame['point'].iloc[5])} 2 times")
+    assert not (tmp_path / "rep").exists()
+
+
+def test_results_without_measures_or_a_directory_are_refused(reported, tmp_path):
+    run = _bare_copy(reported, tmp_path)
+    frame = reported[3]
+    kept = ["point", "model", "fusion", *PARAMS, "error"]
+    path = _rewrite(run, frame[kept])
+    _report_error(run, tmp_path, path, "no measure column", f"for its {len(frame)} points")
+    failed = frame[kept].assign(error="RuntimeError: boom")  # every point failed: no measures, and rightly so
+    _rewrite(run, failed)
+    assert open_run(run).ok.empty
+    path.unlink()
+    path.mkdir()
+    _report_error(run, tmp_path, path, "is a directory, not a results file")
+    assert not (tmp_path / "rep").exists()
+
+
+@pytest.mark.parametrize("column, value, word", [
+    ("vsdns", np.inf, "is inf"), ("map_score", -np.inf, "is -inf"),
+    ("known_cells", np.nan, "has no value, though the point did not fail"),
+])
+def test_an_impossible_measure_value_names_its_column_and_point(reported, tmp_path, column, value, word):
+    run = _bare_copy(reported, tmp_path)
+    frame = reported[3].copy()
+    frame[column] = frame[column].astype(float)
+    frame.loc[7, column] = value
+    path = _rewrite(run, frame)
+    _report_error(run, tmp_path, path, f"column {column!r}, point {int(frame['point'].iloc[7])}", word)
+
+
+def test_all_nan_measures_are_named_in_a_warning(reported, tmp_path):
+    run = _bare_copy(reported, tmp_path)
+    frame = reported[3].copy()
+    frame["noise_mean"] = np.nan
+    frame["agreement"] = np.nan
+    path = _rewrite(run, frame)
+    result = CliRunner().invoke(main, ["report", str(run), "--out", str(tmp_path / "rep")])
+    assert result.exit_code == 0, result.output
+    warnings = [line for line in result.stderr.splitlines() if str(path) in line]
+    assert len(warnings) == 1 and warnings[0].startswith("warning: ")
+    assert "noise_mean, agreement" in warnings[0] and "no finite value" in warnings[0]
+    summary = json.loads((tmp_path / "rep" / "summary.json").read_text())
+    assert summary["warnings"] == [warnings[0].removeprefix("warning: ")]
+    assert "derivative_best" in summary and summary["derivative_best"] is None
+
+
+def test_a_truth_of_another_shape_than_the_grid_is_refused(reported, tmp_path):
+    import yaml
+
+    run = _bare_copy(reported, tmp_path)
+    nx, ny = yaml.safe_load((run / "config.yaml").read_text())["grid"]["size"]
+    np.save(run / "truth.npy", np.zeros((ny + 1, nx)))
+    _report_error(run, tmp_path, run / "truth.npy", f"a {ny + 1} x {nx} true map", f"is {ny} x {nx} cells")
+
+
+def test_a_finished_run_without_its_config_says_config_yaml_is_missing(reported, tmp_path):
+    run = _bare_copy(reported, tmp_path)
+    (run / "config.yaml").unlink()
+    line = _report_error(run, tmp_path, run / "config.yaml", "missing", "the run is complete")
+    assert "preparation" not in line

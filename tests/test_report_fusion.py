@@ -73,6 +73,7 @@ def test_report_maps_are_the_rules_maps(tmp_path, fusion):
         np.testing.assert_allclose(source.for_params(params), want, rtol=0, atol=1e-12)
     # end to end: the true score the report gives the map it draws is the sweep's score of that point
     outcome = build_report(tmp_path / "run", tmp_path / "rep")
+    assert outcome.warnings == ()  # VSDNS is NaN under this rule, by design: no warning for it
     best = outcome.summary["derivative_best"]
     sweep_score = frame.loc[frame["point"] == best["point"], "map_score"].iloc[0]
     assert best["map_score"] == pytest.approx(sweep_score, rel=1e-9)

@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-import contextlib
-import errno
 import functools
 import math
-import os
-import re
-import resource
 from pathlib import Path
 
 import click
 
+from ..atomic import naming_output, write_error_reason  # noqa: F401 (naming_output: for the commands)
 from ..errors import SonargridError
 from ..geometry.se2 import check_pose
 
@@ -25,42 +21,13 @@ def one_line(message: str) -> str:
 
 def os_error_message(exc: OSError) -> str:
     """``FILE: reason`` (``FILE -> FILE2: reason`` for a rename or copy) for an OS error."""
-    reason = exc.strerror or str(exc) or type(exc).__name__
-    if exc.errno == errno.EFBIG:
-        reason = "file size limit exceeded"
-    elif _NUMPY_SHORT_WRITE.fullmatch(reason):  # numpy's fwrite check keeps no errno
-        reason = _short_write_reason(exc.filename)
+    reason = write_error_reason(exc)
     if exc.filename is None:
         return reason
     where = str(exc.filename)
     if getattr(exc, "filename2", None) is not None:
         where = f"{where} -> {exc.filename2}"
     return f"{where}: {reason}"
-
-
-_NUMPY_SHORT_WRITE = re.compile(r"\d+ requested and \d+ written")
-
-
-def _short_write_reason(path) -> str:
-    """Why a write stopped short: the file reached ``ulimit -f``, or else (most likely) a full disk."""
-    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
-    try:
-        at_limit = limit != resource.RLIM_INFINITY and path is not None and os.path.getsize(path) >= limit
-    except OSError:
-        at_limit = False
-    return "file size limit exceeded" if at_limit else "write cut short (is the disk full?)"
-
-
-@contextlib.contextmanager
-def naming_output(path: Path):
-    """Put ``path`` in an OS error raised while writing it: Python's and numpy's write errors
-    (a file size limit, a full disk) name no file."""
-    try:
-        yield
-    except OSError as exc:
-        if exc.filename is not None:
-            raise
-        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
 
 
 def one_line_errors(func):

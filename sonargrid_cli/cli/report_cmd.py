@@ -48,6 +48,8 @@ def report(run_dir, out, bins, force):
     outcome = build_report(run_dir or DEFAULT_RUN_DIR, out, bins, force=force)
     click.echo(f"{outcome.index}: {len(outcome.figures)} figures, summary in "
                f"{outcome.out_dir / 'summary.md'} and {outcome.out_dir / 'summary.json'}")
+    for warning in outcome.warnings:
+        click.echo(f"warning: {warning}", err=True)
     if not outcome.complete:
         click.echo(f"warning: the run is {outcome.status} "
                    f"({outcome.summary['run']['done']} of {outcome.summary['run']['n_points']} points); "

@@ -11,7 +11,7 @@ import click
 import numpy as np
 import yaml
 
-from ..errors import ParameterError
+from ..errors import InputError, ParameterError
 from ..geometry import Grid
 from ..logs import load_robot, write_log
 from ..resources import CONFIGS_DIR, find_config
@@ -79,7 +79,10 @@ def simulate(world, drive, runs, seed, robot, out_dir, resolution, force):
     robot = load_robot(robot)
     check_clearance(world, drive, robot.radius_mm / 1000)  # before anything is written
     _check_truth_size(resolution)
-    grid, meta = true_map(world, drive.start_pose, resolution, min_size_m=TRUTH_MIN_SIZE_M)
+    try:
+        grid, meta = true_map(world, drive.start_pose, resolution, min_size_m=TRUTH_MIN_SIZE_M)
+    except ParameterError as exc:  # e.g. a 1 km world at 5 cm: too many cells; say which world and option
+        raise InputError(world_path, f"its true map at --resolution {resolution:g} m: {exc}") from None
     targets = [out_dir / f"run-{k}.sonarlog" for k in range(1, runs + 1)]
     targets += [out_dir / name for name in ("world.yaml", "truth.npy", "truth.yaml")]
     existing = [p for p in targets if p.exists()]

@@ -68,11 +68,16 @@ class GeometryTable:
     def save(self, directory: str | Path) -> Path:
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
+        from ..atomic import naming_output
+
         for name in ARRAYS:
-            np.save(directory / f"{name}.npy", getattr(self, name))
+            path = directory / f"{name}.npy"
+            with naming_output(path):  # numpy's short write (a full disk, ulimit -f) names no file
+                np.save(path, getattr(self, name))
         meta = {"grid": self.grid.to_dict(), "max_cone_deg": self.max_cone_deg,
                 "max_region1": self.max_region1}
-        (directory / "table.json").write_text(json.dumps(meta, indent=1))
+        with naming_output(directory / "table.json"):
+            (directory / "table.json").write_text(json.dumps(meta, indent=1))
         return directory
 
     @classmethod

@@ -43,6 +43,7 @@ class ReportOutcome:
     complete: bool
     status: str
     summary: dict
+    warnings: tuple[str, ...] = ()  # about the run's files, one line each (the CLI prints them)
 
 
 def _clean(value):
@@ -481,6 +482,8 @@ class _Builder:
                 f"Inputs changed since the sweep ran ({', '.join(changed)}): the maps this report rebuilds and "
                 "Figure 6 use the current files and may not match the sweep's numbers. Rerun the sweep with --new.",
                 "warning"))
+        for warning in self.all_run.warnings:
+            doc.banner.append(Text(warning, "warning"))
         if failed:
             doc.banner.append(Text(f"{failed} of {done} points failed (see the results' error column); they are "
                                    "left out of every table and figure.", "warning"))
@@ -509,12 +512,14 @@ class _Builder:
         figures = tuple(f.path for f in doc.figures())
         self.summary["figures"] = [f"figures/{p.name}" for p in figures]
         self.summary["notes"] = run.notes
+        self.summary["warnings"] = list(self.all_run.warnings)
         summary = _clean(self.summary)
         (self.out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False))
         (self.out / "summary.md").write_text(render_markdown(doc, self.out))
         index = self.out / "index.html"
         index.write_text(render_html(doc), encoding="utf-8")
-        return ReportOutcome(self.out, index, figures, run.complete, run.status, summary)
+        return ReportOutcome(self.out, index, figures, run.complete, run.status, summary,
+                             tuple(self.all_run.warnings))
 
 
 def _changed_inputs(run: Run) -> list[str]:
@@ -572,7 +577,13 @@ def build_report(run_dir: str | Path, out_dir: str | Path | None = None, bins: i
         _check_replaceable(out, default)
     out.mkdir(parents=True, exist_ok=True)
     (out / REPORT_MARKER).write_text("written by `sonargrid report`: it may replace this directory's report\n")
-    return _Builder(run, out, bins).build()
+    from ..metrics._validate import MetricInputError
+
+    try:
+        return _Builder(run, out, bins).build()
+    except MetricInputError as exc:  # open_run checks the results; a value it let through, at least located
+        raise InputError(run.dir, f"a value in this run's results or true map the report cannot use: {exc}") \
+            from None
 
 
 def _check_replaceable(out: Path, default: Path) -> None:

@@ -62,6 +62,7 @@ class Run:
     grid: Grid | None
     truth: np.ndarray | None
     notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)  # one line each, naming the file: shown on the page and stderr
 
     @property
     def complete(self) -> bool:
@@ -87,18 +88,88 @@ class Run:
 
 def _read_results(run_dir: Path) -> pd.DataFrame:
     path = run_dir / RESULTS
+    if path.is_dir():  # pandas would read a directory as a (here empty) parquet dataset
+        raise InputError(path, "is a directory, not a results file: remove it and run the same "
+                         "`sonargrid sweep` again to write it from the run's chunks")
     if path.exists():
         try:
-            return pd.read_parquet(path)
+            frame = pd.read_parquet(path)
         except Exception as exc:  # a torn or foreign file: say which
             raise InputError(path, f"unreadable results: {type(exc).__name__}: {exc}") from None
+        _check_results(path, frame)
+        return frame, path
     chunks = sorted((run_dir / "chunks").glob("chunk-*.parquet"))
     parts = [_read_chunk(c) for c in chunks]
     parts = [p for p in parts if len(p)]
     if not parts:
-        return pd.DataFrame({"point": pd.Series([], dtype=np.int64)})
+        return pd.DataFrame({"point": pd.Series([], dtype=np.int64)}), run_dir / "chunks"
     frame = pd.concat(parts, ignore_index=True)
-    return frame.drop_duplicates("point").sort_values("point").reset_index(drop=True)
+    frame = frame.drop_duplicates("point").sort_values("point").reset_index(drop=True)
+    _check_results(run_dir / "chunks", frame)
+    return frame, run_dir / "chunks"
+
+
+def _empty_measures(frame: pd.DataFrame) -> list[str]:
+    """Measure columns with no finite value over the points that did not fail and whose rule
+    computes them (VSDNS: Bayes only; ``ds_*``: Dempster-Shafer only)."""
+    ok = frame["error"].isna() if "error" in frame else pd.Series(True, index=frame.index)
+    fusion = (frame["fusion"].astype(str).str.split("+").str[0] if "fusion" in frame
+              else pd.Series("bayes", index=frame.index))
+    empty = []
+    for column in _measure_columns():
+        if column not in frame:
+            continue
+        rule = "bayes" if column.startswith("vsdns") else "dempster-shafer" if column.startswith("ds_") else None
+        rows = ok & (fusion == rule) if rule else ok
+        if rows.any() and not np.isfinite(pd.to_numeric(frame.loc[rows, column], errors="coerce")
+                                          .to_numpy(dtype=float)).any():
+            empty.append(column)
+    return empty
+
+
+def _measure_columns() -> dict[str, str]:
+    """Every measure column a sweep may write (name -> dtype), the rules' own included."""
+    from ..sweep.evaluate import RESULT_COLUMNS, rule_columns
+    from ..fusion.rules import RULES
+
+    columns = (*RESULT_COLUMNS, *rule_columns(tuple(RULES)))
+    return {c.name: c.dtype for c in columns if c.name not in ("build_ms", "error")}
+
+
+def _check_results(path: Path, frame: pd.DataFrame) -> None:
+    """Refuse results no sweep writes, in one line naming ``path`` (and the column and point):
+    no ``point`` column, a point twice, no measure column, an infinite measure, or a count
+    missing from a point that did not fail."""
+    if "point" not in frame:
+        raise InputError(path, "no 'point' column: not the results of a sweep")
+    points = pd.to_numeric(frame["point"], errors="coerce")
+    if points.isna().any() or not (points == np.floor(points)).all():
+        row = int(np.argmax((points.isna() | (points != np.floor(points))).to_numpy()))
+        raise InputError(path, f"row {row + 1}: point {frame['point'].iloc[row]!r} is not a point number")
+    repeated = points.duplicated(keep=False)
+    if repeated.any():
+        first = int(points[repeated].iloc[0])
+        raise InputError(path, f"holds point {first} {int((points == first).sum())} times "
+                         f"({len(frame)} rows, {points.nunique()} points): a sweep writes each point once; "
+                         "remove the file and run the same `sonargrid sweep` again to rewrite it")
+    measures = _measure_columns()
+    ok = frame["error"].isna().to_numpy() if "error" in frame else np.ones(len(frame), bool)
+    present = [c for c in measures if c in frame]
+    if ok.any() and not present:
+        raise InputError(path, f"no measure column ({', '.join(list(measures)[:4])}, ...) for its "
+                         f"{int(ok.sum())} points: not the results of a sweep")
+    for column in present:
+        values = pd.to_numeric(frame[column], errors="coerce").to_numpy(dtype=float)
+        text = frame[column].notna().to_numpy() & np.isnan(values)
+        infinite = np.isinf(values)
+        missing = ok & np.isnan(values) if measures[column] == "int64" else np.zeros(len(frame), bool)
+        for bad, why in ((text, "is not a number"), (infinite, f"is {{v:g}} (a sweep writes only finite "
+                                                                "values)"),
+                         (missing, "has no value, though the point did not fail")):
+            if bad.any():
+                row = int(np.argmax(bad))
+                raise InputError(path, f"column {column!r}, point {int(points.iloc[row])}: "
+                                 + why.format(v=values[row]))
 
 
 def _read_chunk(path: Path) -> pd.DataFrame:
@@ -122,6 +193,9 @@ def _refuse_unprepared(run_dir: Path, manifest_path: Path) -> None:
         return
     if is_run_manifest(manifest):
         status = manifest.get("status", "unknown")
+        if status not in ("preparing", "failed", "unknown"):  # the sweep wrote config.yaml, then it went
+            raise InputError(run_dir / "config.yaml", f"missing (the manifest says the run is {status}): run "
+                             f"the same `sonargrid sweep CONFIG --out {run_dir}` to write it again")
         raise InputError(run_dir, f"a sweep run whose preparation did not finish (status {status}): fix the "
                          f"cause and run the same `sonargrid sweep CONFIG --out {run_dir}` to resume it")
 
@@ -166,7 +240,7 @@ def open_run(run_dir: str | Path) -> Run:
     config = read_yaml_file(config_path, "run config") or {}
     if not isinstance(manifest, dict) or not isinstance(config, dict):
         raise InputError(run_dir, "not a sonargrid run directory (manifest or config is not a mapping)")
-    results = _read_results(run_dir)
+    results, results_path = _read_results(run_dir)
     runs = config.get("runs")
     model = str(runs[0].get("model", "proposed") if isinstance(runs, list) and runs
                 and isinstance(runs[0], dict) else config.get("model", "proposed"))
@@ -177,13 +251,26 @@ def open_run(run_dir: str | Path) -> Run:
     status = str(manifest.get("status", "unknown"))
     grid = None
     g = config.get("grid") or {}
-    if g.get("size") and g.get("origin"):
-        grid = Grid(float(g["resolution"]), int(g["size"][0]), int(g["size"][1]),
-                    float(g["origin"][0]), float(g["origin"][1]))
+    if isinstance(g, dict) and g.get("size") and g.get("origin"):
+        try:
+            grid = Grid(float(g["resolution"]), int(g["size"][0]), int(g["size"][1]),
+                        float(g["origin"][0]), float(g["origin"][1]))
+        except (KeyError, IndexError, TypeError, ValueError) as exc:  # ParameterError is a ValueError
+            raise InputError(config_path, f"grid: not a grid ({exc})") from None
     truth = None
     if (run_dir / "truth.npy").exists():
         truth = _read_truth(run_dir / "truth.npy")
-    return Run(run_dir, results, config, manifest, status, n_points, model, parameters, grid, truth)
+        if grid is not None and truth.shape != grid.shape:
+            raise InputError(run_dir / "truth.npy", f"a {truth.shape[0]} x {truth.shape[1]} true map, but the "
+                             f"run's grid (config.yaml) is {grid.ny} x {grid.nx} cells: run the same "
+                             "`sonargrid sweep` again to write it")
+    run = Run(run_dir, results, config, manifest, status, n_points, model, parameters, grid, truth)
+    empty = _empty_measures(results)
+    if empty:
+        run.warnings.append(f"{results_path}: no finite value in column{'s' if len(empty) > 1 else ''} "
+                            f"{', '.join(empty)} over the points that did not fail: what needs "
+                            f"{'them' if len(empty) > 1 else 'it'} is left out of the report")
+    return run
 
 
 class MapSource:

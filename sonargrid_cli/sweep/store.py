@@ -59,8 +59,10 @@ class CorruptChunkWarning(UserWarning):
 class RunWriteError(SonargridError):
     """A file of the run could not be written (a full disk, a read-only file system...)."""
 
-    def __init__(self, path: Path, exc: OSError):
-        reason = exc.strerror or (str(exc).splitlines() or [type(exc).__name__])[0]
+    def __init__(self, path: Path, exc: OSError, written: Path | None = None):
+        from ..atomic import write_error_reason
+
+        reason = write_error_reason(exc, written)
         super().__init__(f"{path}: cannot write ({reason}); the run is kept: "
                          "free some space and run the same command again to resume")
 
@@ -92,7 +94,7 @@ def _atomic_write(path: Path, write) -> None:
             os.fsync(f.fileno())
         os.replace(tmp, path)
     except OSError as exc:  # pyarrow's "Error writing bytes to file" names no file
-        raise RunWriteError(path, exc) from None
+        raise RunWriteError(path, exc, tmp) from None
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -83,10 +83,13 @@ class GeometryTable:
     @classmethod
     def load(cls, directory: str | Path, mmap: bool = True) -> "GeometryTable":
         directory = Path(directory)
+        from ..npyfile import load_npy
+
         try:
             meta = json.loads((directory / "table.json").read_text())
-            arrays = {name: np.load(directory / f"{name}.npy", mmap_mode="r" if mmap else None)
-                      for name in ARRAYS}
+            arrays = {name: load_npy(directory / f"{name}.npy", mmap=mmap) for name in ARRAYS}
+        except InputError as exc:  # a torn or foreign .npy (load_npy names it)
+            raise InputError(directory, f"not a geometry table: {exc}") from None
         except (OSError, ValueError) as exc:
             raise InputError(directory, f"not a geometry table: {exc}") from None
         g = meta["grid"]

@@ -8,7 +8,10 @@ from sonargrid_cli.fusion.dempster import build_ds_map
 from sonargrid_cli.fusion.himm import build_himm_map
 from sonargrid_cli.geometry import build_table, sensor_readings
 from sonargrid_cli.logs import read_log
-from sonargrid_cli.maps import build_map
+try:  # Bayes' builder, where main keeps it now (fusion/bayes.py) or kept it (maps.py)
+    from sonargrid_cli.fusion.bayes import build_map
+except ImportError:
+    from sonargrid_cli.maps import build_map
 from sonargrid_cli.metrics import map_score, split_truth
 from sonargrid_cli.models import make_model
 from sonargrid_cli.report import MapSource, build_report, open_run

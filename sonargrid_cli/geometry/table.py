@@ -68,20 +68,28 @@ class GeometryTable:
     def save(self, directory: str | Path) -> Path:
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
+        from ..atomic import naming_output
+
         for name in ARRAYS:
-            np.save(directory / f"{name}.npy", getattr(self, name))
+            path = directory / f"{name}.npy"
+            with naming_output(path):  # numpy's short write (a full disk, ulimit -f) names no file
+                np.save(path, getattr(self, name))
         meta = {"grid": self.grid.to_dict(), "max_cone_deg": self.max_cone_deg,
                 "max_region1": self.max_region1}
-        (directory / "table.json").write_text(json.dumps(meta, indent=1))
+        with naming_output(directory / "table.json"):
+            (directory / "table.json").write_text(json.dumps(meta, indent=1))
         return directory
 
     @classmethod
     def load(cls, directory: str | Path, mmap: bool = True) -> "GeometryTable":
         directory = Path(directory)
+        from ..npyfile import load_npy
+
         try:
             meta = json.loads((directory / "table.json").read_text())
-            arrays = {name: np.load(directory / f"{name}.npy", mmap_mode="r" if mmap else None)
-                      for name in ARRAYS}
+            arrays = {name: load_npy(directory / f"{name}.npy", mmap=mmap) for name in ARRAYS}
+        except InputError as exc:  # a torn or foreign .npy (load_npy names it)
+            raise InputError(directory, f"not a geometry table: {exc}") from None
         except (OSError, ValueError) as exc:
             raise InputError(directory, f"not a geometry table: {exc}") from None
         g = meta["grid"]

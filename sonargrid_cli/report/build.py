@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..errors import InputError, SonargridError
+from ..errors import InputError, ParameterError, SonargridError
 from ..metrics import map_score, split_truth
 from . import figures_models, figures_sweep
 from .document import Document, Figure, Pre, Section, Table, Text
@@ -43,6 +43,7 @@ class ReportOutcome:
     complete: bool
     status: str
     summary: dict
+    warnings: tuple[str, ...] = ()  # about the run's files, one line each (the CLI prints them)
 
 
 def _clean(value):
@@ -78,6 +79,21 @@ def first_combination(run: Run) -> Run:
     return dataclasses.replace(run, results=rows.reset_index(drop=True), n_points=len(rows))
 
 
+def _checked_bins(bins: int | None, run: Run) -> int:
+    """The histogram's bins: ``bins``, else the run config's (14 by default), in 1..MAX_BINS."""
+    from ..sweep.config import MAX_BINS
+
+    if bins is not None:
+        if isinstance(bins, bool) or not isinstance(bins, (int, np.integer)) or not 1 <= bins <= MAX_BINS:
+            raise ParameterError(f"bins must be an integer in 1..{MAX_BINS} (got {bins!r})")
+        return int(bins)
+    value = (run.config.get("metrics") or {}).get("bins", 14)
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_BINS:
+        raise InputError(run.dir / "config.yaml", f"metrics.bins must be an integer in 1..{MAX_BINS} "
+                         f"(got {value!r})")
+    return value
+
+
 class _Builder:
     def __init__(self, run: Run, out_dir: Path, bins: int | None):
         self.all_run = run  # every model x rule of the sweep: the Peers section compares them
@@ -87,7 +103,7 @@ class _Builder:
         self.fig_dir.mkdir(parents=True, exist_ok=True)
         for old in self.fig_dir.glob("*.png"):
             old.unlink()
-        self.bins = int(bins or (run.config.get("metrics") or {}).get("bins", 14))
+        self.bins = _checked_bins(bins, run)
         self.source = MapSource(run)
         self.summary: dict = {}
         self.notes: list[str] = []
@@ -466,6 +482,8 @@ class _Builder:
                 f"Inputs changed since the sweep ran ({', '.join(changed)}): the maps this report rebuilds and "
                 "Figure 6 use the current files and may not match the sweep's numbers. Rerun the sweep with --new.",
                 "warning"))
+        for warning in self.all_run.warnings:
+            doc.banner.append(Text(warning, "warning"))
         if failed:
             doc.banner.append(Text(f"{failed} of {done} points failed (see the results' error column); they are "
                                    "left out of every table and figure.", "warning"))
@@ -494,12 +512,14 @@ class _Builder:
         figures = tuple(f.path for f in doc.figures())
         self.summary["figures"] = [f"figures/{p.name}" for p in figures]
         self.summary["notes"] = run.notes
+        self.summary["warnings"] = list(self.all_run.warnings)
         summary = _clean(self.summary)
         (self.out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False))
         (self.out / "summary.md").write_text(render_markdown(doc, self.out))
         index = self.out / "index.html"
         index.write_text(render_html(doc), encoding="utf-8")
-        return ReportOutcome(self.out, index, figures, run.complete, run.status, summary)
+        return ReportOutcome(self.out, index, figures, run.complete, run.status, summary,
+                             tuple(self.all_run.warnings))
 
 
 def _changed_inputs(run: Run) -> list[str]:
@@ -550,13 +570,20 @@ def build_report(run_dir: str | Path, out_dir: str | Path | None = None, bins: i
         When ``run_dir`` is not a run directory, or ``out_dir`` is a directory this did not write.
     """
     run = open_run(run_dir)
+    bins = _checked_bins(bins, run)  # before anything is written
     default = run.dir / "report"
     out = Path(out_dir) if out_dir is not None else default
     if not force:
         _check_replaceable(out, default)
     out.mkdir(parents=True, exist_ok=True)
     (out / REPORT_MARKER).write_text("written by `sonargrid report`: it may replace this directory's report\n")
-    return _Builder(run, out, bins).build()
+    from ..metrics._validate import MetricInputError
+
+    try:
+        return _Builder(run, out, bins).build()
+    except MetricInputError as exc:  # open_run checks the results; a value it let through, at least located
+        raise InputError(run.dir, f"a value in this run's results or true map the report cannot use: {exc}") \
+            from None
 
 
 def _check_replaceable(out: Path, default: Path) -> None:

@@ -62,6 +62,7 @@ class Run:
     grid: Grid | None
     truth: np.ndarray | None
     notes: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)  # one line each, naming the file: shown on the page and stderr
 
     @property
     def complete(self) -> bool:
@@ -87,18 +88,88 @@ class Run:
 
 def _read_results(run_dir: Path) -> pd.DataFrame:
     path = run_dir / RESULTS
+    if path.is_dir():  # pandas would read a directory as a (here empty) parquet dataset
+        raise InputError(path, "is a directory, not a results file: remove it and run the same "
+                         "`sonargrid sweep` again to write it from the run's chunks")
     if path.exists():
         try:
-            return pd.read_parquet(path)
+            frame = pd.read_parquet(path)
         except Exception as exc:  # a torn or foreign file: say which
             raise InputError(path, f"unreadable results: {type(exc).__name__}: {exc}") from None
+        _check_results(path, frame)
+        return frame, path
     chunks = sorted((run_dir / "chunks").glob("chunk-*.parquet"))
     parts = [_read_chunk(c) for c in chunks]
     parts = [p for p in parts if len(p)]
     if not parts:
-        return pd.DataFrame({"point": pd.Series([], dtype=np.int64)})
+        return pd.DataFrame({"point": pd.Series([], dtype=np.int64)}), run_dir / "chunks"
     frame = pd.concat(parts, ignore_index=True)
-    return frame.drop_duplicates("point").sort_values("point").reset_index(drop=True)
+    frame = frame.drop_duplicates("point").sort_values("point").reset_index(drop=True)
+    _check_results(run_dir / "chunks", frame)
+    return frame, run_dir / "chunks"
+
+
+def _empty_measures(frame: pd.DataFrame) -> list[str]:
+    """Measure columns with no finite value over the points that did not fail and whose rule
+    computes them (VSDNS: Bayes only; ``ds_*``: Dempster-Shafer only)."""
+    ok = frame["error"].isna() if "error" in frame else pd.Series(True, index=frame.index)
+    fusion = (frame["fusion"].astype(str).str.split("+").str[0] if "fusion" in frame
+              else pd.Series("bayes", index=frame.index))
+    empty = []
+    for column in _measure_columns():
+        if column not in frame:
+            continue
+        rule = "bayes" if column.startswith("vsdns") else "dempster-shafer" if column.startswith("ds_") else None
+        rows = ok & (fusion == rule) if rule else ok
+        if rows.any() and not np.isfinite(pd.to_numeric(frame.loc[rows, column], errors="coerce")
+                                          .to_numpy(dtype=float)).any():
+            empty.append(column)
+    return empty
+
+
+def _measure_columns() -> dict[str, str]:
+    """Every measure column a sweep may write (name -> dtype), the rules' own included."""
+    from ..sweep.evaluate import RESULT_COLUMNS, rule_columns
+    from ..fusion.rules import RULES
+
+    columns = (*RESULT_COLUMNS, *rule_columns(tuple(RULES)))
+    return {c.name: c.dtype for c in columns if c.name not in ("build_ms", "error")}
+
+
+def _check_results(path: Path, frame: pd.DataFrame) -> None:
+    """Refuse results no sweep writes, in one line naming ``path`` (and the column and point):
+    no ``point`` column, a point twice, no measure column, an infinite measure, or a count
+    missing from a point that did not fail."""
+    if "point" not in frame:
+        raise InputError(path, "no 'point' column: not the results of a sweep")
+    points = pd.to_numeric(frame["point"], errors="coerce")
+    if points.isna().any() or not (points == np.floor(points)).all():
+        row = int(np.argmax((points.isna() | (points != np.floor(points))).to_numpy()))
+        raise InputError(path, f"row {row + 1}: point {frame['point'].iloc[row]!r} is not a point number")
+    repeated = points.duplicated(keep=False)
+    if repeated.any():
+        first = int(points[repeated].iloc[0])
+        raise InputError(path, f"holds point {first} {int((points == first).sum())} times "
+                         f"({len(frame)} rows, {points.nunique()} points): a sweep writes each point once; "
+                         "remove the file and run the same `sonargrid sweep` again to rewrite it")
+    measures = _measure_columns()
+    ok = frame["error"].isna().to_numpy() if "error" in frame else np.ones(len(frame), bool)
+    present = [c for c in measures if c in frame]
+    if ok.any() and not present:
+        raise InputError(path, f"no measure column ({', '.join(list(measures)[:4])}, ...) for its "
+                         f"{int(ok.sum())} points: not the results of a sweep")
+    for column in present:
+        values = pd.to_numeric(frame[column], errors="coerce").to_numpy(dtype=float)
+        text = frame[column].notna().to_numpy() & np.isnan(values)
+        infinite = np.isinf(values)
+        missing = ok & np.isnan(values) if measures[column] == "int64" else np.zeros(len(frame), bool)
+        for bad, why in ((text, "is not a number"), (infinite, f"is {{v:g}} (a sweep writes only finite "
+                                                                "values)"),
+                         (missing, "has no value, though the point did not fail")):
+            if bad.any():
+                row = int(np.argmax(bad))
+                raise InputError(path, f"column {column!r}, point {int(points.iloc[row])}: "
+                                 + why.format(v=values[row]))
 
 
 def _read_chunk(path: Path) -> pd.DataFrame:
@@ -122,16 +193,21 @@ def _refuse_unprepared(run_dir: Path, manifest_path: Path) -> None:
         return
     if is_run_manifest(manifest):
         status = manifest.get("status", "unknown")
+        if status not in ("preparing", "failed", "unknown"):  # the sweep wrote config.yaml, then it went
+            raise InputError(run_dir / "config.yaml", f"missing (the manifest says the run is {status}): run "
+                             f"the same `sonargrid sweep CONFIG --out {run_dir}` to write it again")
         raise InputError(run_dir, f"a sweep run whose preparation did not finish (status {status}): fix the "
                          f"cause and run the same `sonargrid sweep CONFIG --out {run_dir}` to resume it")
 
 
 def _read_truth(path: Path) -> np.ndarray:
     """The run's copy of the true map: a 2-D numeric grid."""
+    from ..npyfile import load_npy
+
     try:
-        truth = np.load(path)
-    except (OSError, ValueError, EOFError) as exc:  # empty, torn, pickled or not .npy at all
-        raise InputError(path, f"unreadable true map: {exc}") from None
+        truth = load_npy(path)
+    except InputError as exc:  # empty, torn, pickled, a lying header or not .npy at all
+        raise InputError(path, f"unreadable true map: {exc.reason}") from None
     if not isinstance(truth, np.ndarray) or truth.ndim != 2 or truth.dtype.kind not in "biuf":
         raise InputError(path, "not a true map (expected a 2-D numeric array)")
     return truth
@@ -164,7 +240,7 @@ def open_run(run_dir: str | Path) -> Run:
     config = read_yaml_file(config_path, "run config") or {}
     if not isinstance(manifest, dict) or not isinstance(config, dict):
         raise InputError(run_dir, "not a sonargrid run directory (manifest or config is not a mapping)")
-    results = _read_results(run_dir)
+    results, results_path = _read_results(run_dir)
     runs = config.get("runs")
     model = str(runs[0].get("model", "proposed") if isinstance(runs, list) and runs
                 and isinstance(runs[0], dict) else config.get("model", "proposed"))
@@ -175,20 +251,35 @@ def open_run(run_dir: str | Path) -> Run:
     status = str(manifest.get("status", "unknown"))
     grid = None
     g = config.get("grid") or {}
-    if g.get("size") and g.get("origin"):
-        grid = Grid(float(g["resolution"]), int(g["size"][0]), int(g["size"][1]),
-                    float(g["origin"][0]), float(g["origin"][1]))
+    if isinstance(g, dict) and g.get("size") and g.get("origin"):
+        try:
+            grid = Grid(float(g["resolution"]), int(g["size"][0]), int(g["size"][1]),
+                        float(g["origin"][0]), float(g["origin"][1]))
+        except (KeyError, IndexError, TypeError, ValueError) as exc:  # ParameterError is a ValueError
+            raise InputError(config_path, f"grid: not a grid ({exc})") from None
     truth = None
     if (run_dir / "truth.npy").exists():
         truth = _read_truth(run_dir / "truth.npy")
-    return Run(run_dir, results, config, manifest, status, n_points, model, parameters, grid, truth)
+        if grid is not None and truth.shape != grid.shape:
+            raise InputError(run_dir / "truth.npy", f"a {truth.shape[0]} x {truth.shape[1]} true map, but the "
+                             f"run's grid (config.yaml) is {grid.ny} x {grid.nx} cells: run the same "
+                             "`sonargrid sweep` again to write it")
+    run = Run(run_dir, results, config, manifest, status, n_points, model, parameters, grid, truth)
+    empty = _empty_measures(results)
+    if empty:
+        run.warnings.append(f"{results_path}: no finite value in column{'s' if len(empty) > 1 else ''} "
+                            f"{', '.join(empty)} over the points that did not fail: what needs "
+                            f"{'them' if len(empty) > 1 else 'it'} is left out of the report")
+    return run
 
 
 class MapSource:
     """Posterior maps of a run: from ``maps.npy`` when kept, else rebuilt from the logs.
 
     Rebuilding prepares the sweep's inputs once (logs, grid, geometry tables), on
-    first need. Maps are cached by parameter set.
+    first need, and builds each map as the sweep did: the row's model under the row's
+    fusion rule (``fusion.rules``; a run from before the ``model``/``fusion`` columns is
+    its config's model under Bayes). Maps are cached by (model, rule label, parameters).
     """
 
     def __init__(self, run: Run):
@@ -196,10 +287,12 @@ class MapSource:
         self._stack = None
         path = run.dir / "maps.npy"
         if path.exists():
+            from ..npyfile import load_npy
+
             try:
-                self._stack = np.load(path, mmap_mode="r")
-            except (OSError, ValueError):
-                run.notes.append("maps.npy is unreadable; maps were rebuilt from the logs")
+                self._stack = load_npy(path, mmap=True)
+            except InputError as exc:
+                run.notes.append(f"maps.npy is unreadable ({exc.reason}); maps were rebuilt from the logs")
         self._inputs = None
         self._config = None
         self._cache: dict[tuple, np.ndarray] = {}
@@ -223,25 +316,47 @@ class MapSource:
     def grid(self) -> Grid:
         return self.run.grid if self.run.grid is not None else self.inputs().grid
 
+    def default_combination(self) -> tuple[str, str]:
+        """The (model, rule label) of the report's paper sections: the results' first pair, or
+        the config's model under Bayes for results without those columns."""
+        from .peers import combinations
+
+        pairs = combinations(self.run.results)
+        return (str(pairs[0][0]), str(pairs[0][1])) if pairs else (self.run.model, "bayes")
+
     def for_point(self, point: int) -> np.ndarray:
         """The map of sweep point ``point`` (its ``point`` column value)."""
         if self._stack is not None and 0 <= point < self._stack.shape[0]:
             m = np.asarray(self._stack[point], dtype=np.float64)
             if np.isfinite(m).all():
                 return m
-        row = self.run.results.loc[self.run.results["point"] == point]
+        results = self.run.results
+        row = results.loc[results["point"] == point]
         if row.empty:
             raise SonargridError(f"point {point} is not in the results")
-        return self.for_params({p: float(row.iloc[0][p]) for p in self.run.parameters})
+        row = row.iloc[0]
+        model = str(row["model"]) if "model" in row and isinstance(row["model"], str) else self.run.model
+        fusion = str(row["fusion"]) if "fusion" in row and isinstance(row["fusion"], str) else "bayes"
+        if model not in MODEL_PARAMETERS:
+            raise SonargridError(f"point {point}: unknown model {model!r}")
+        params = {p: float(row[p]) for p in MODEL_PARAMETERS[model] if p in row and row[p] == row[p]}
+        return self.for_params(params, model, fusion)
 
-    def for_params(self, params: dict) -> np.ndarray:
-        """The map of any parameter set the sweep's tables serve (e.g. Table 1's mean set)."""
-        key = tuple(sorted((k, round(float(v), 12)) for k, v in params.items()))
+    def for_params(self, params: dict, model: str | None = None, fusion: str | None = None) -> np.ndarray:
+        """The map of any parameter set the sweep's tables serve (e.g. Table 1's mean set) under
+        ``model`` and the rule ``fusion`` (a label, e.g. ``himm+gro``); both default to
+        :meth:`default_combination`."""
+        if model is None or fusion is None:
+            default_model, default_fusion = self.default_combination()
+            model = default_model if model is None else model
+            fusion = default_fusion if fusion is None else fusion
+        key = (model, fusion, tuple(sorted((k, round(float(v), 12)) for k, v in params.items())))
         if key not in self._cache:
-            from ..fusion.bayes import build_map
+            from ..fusion import rules
             from ..models import make_model
 
-            model = make_model(self.run.model, **params)
-            self._cache[key] = build_map(self.inputs().tables["a"], model).posterior()
+            rule, options = rules.parse_label(fusion)
+            built = rule.build(self.inputs().tables["a"], make_model(model, **params), moments=False, **options)
+            self._cache[key] = built.posterior()
             self.rebuilt += 1
         return self._cache[key]

@@ -129,7 +129,7 @@ def footprint_offsets(robot_radius_mm: float, resolution_m: float) -> np.ndarray
     """The (2r + 1, 2r + 1) boolean stencil of cell offsets whose square a robot disc centred on
     the middle cell overlaps (the middle cell itself always)."""
     res_mm = resolution_m * 1000.0
-    reach = int(math.ceil(robot_radius_mm / res_mm + 0.5))
+    reach = max(int(math.ceil(robot_radius_mm / res_mm + 0.5)) - 1, 0)  # the farthest offset that can be hit
     d = np.arange(-reach, reach + 1)
     gap = np.maximum(np.abs(d) - 0.5, 0.0) * res_mm  # from a cell centre to the nearest edge of a cell d away
     stencil = np.hypot(gap[:, None], gap[None, :]) < robot_radius_mm

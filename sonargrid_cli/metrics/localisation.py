@@ -36,11 +36,13 @@ full 360-degree turn (variance growing linearly with the angle turned), so it do
 depend on the reading rate. On the bundled log b (48 m, twelve half turns) the added error
 alone is of the order of 0.35 m along the path and 12 degrees of heading.
 
-Common random numbers. Every random number (the degradation, the initial particles, the
-motion noise, the resampling offsets) is drawn up front from
-``np.random.default_rng(seed)`` by :func:`common_random_numbers` and handed to the
-compiled kernel, so every map of a sweep sees the same noise and the differences between
-maps' scores are the maps'. After a resampling particle j takes the noise of slot j.
+Common random numbers. Every random number is drawn up front and handed to the compiled
+kernel, so every map of a sweep sees the same noise and the differences between maps'
+scores are the maps': the degradation from ``np.random.default_rng(seed)``
+(:func:`degradation_normals`), each tracking run's initial particles, motion noise and
+resampling offsets from ``np.random.default_rng((seed, 1, run))``
+(:func:`tracking_random_numbers`), the global filter's from ``default_rng((seed, 2))``
+(:func:`global_random_numbers`). After a resampling particle j takes the noise of slot j.
 
 Cost. The kernel (``numba.njit(cache=True, nogil=True)``) loops over the maps inside; per
 map and update it costs particles x (1 + echoes used) simple steps, and each map's field
@@ -64,6 +66,7 @@ import dataclasses
 import math
 import numbers
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -75,14 +78,16 @@ from ._validate import MetricInputError, as_float_array, check_int, check_thresh
 
 __all__ = [
     "LOCALISATION_COLUMNS",
-    "CommonRandomNumbers",
+    "FilterRandomNumbers",
     "LocalisationOptions",
-    "common_random_numbers",
+    "degradation_normals",
     "degraded_odometry",
     "likelihood_fields",
     "localisation_scores",
     "low_variance_resample",
+    "global_random_numbers",
     "mcl_estimates",
+    "tracking_random_numbers",
 ]
 
 #: The results columns of :func:`localisation_scores`, in order.
@@ -112,8 +117,18 @@ class LocalisationOptions:
         Tracking particles (>= 1).
     global_particles : int
         Particles of the global variant; 0 skips it (``loc_global_converge_s`` NaN).
+    runs : int
+        Independent runs of the tracking filter per map (their own particle noise, the same
+        degraded odometry), pooled in the scores: a filter's error is a random variable, and
+        one run ranks maps of nearly equal quality by luck (see the benchmark). The global
+        filter runs once.
+    global_horizon_s : float or None
+        The global filter sees the readings of the first ``global_horizon_s`` seconds
+        (reading index x ``reading_period_s``); None: the whole log. It either finds the
+        robot early or not at all, and its particles are the cost.
     seed : int
-        Seed of every random number (:func:`common_random_numbers`).
+        Seed of every random number (:func:`degradation_normals`, :func:`tracking_random_numbers`,
+        :func:`global_random_numbers`).
     motion_alphas : tuple of 4 floats
         alpha1..alpha4 of ``sample_motion_model_odometry`` (Table 5.6), variances in
         radians and metres: rotation noise variance ``alpha1 rot^2 + alpha2 trans^2``,
@@ -147,6 +162,8 @@ class LocalisationOptions:
 
     particles: int = 200
     global_particles: int = 1000
+    runs: int = 1
+    global_horizon_s: float | None = 60.0
     seed: int = 0
     motion_alphas: tuple = (0.02, 0.02, 0.05, 0.01)
     degrade_distance_fraction: float = 0.05
@@ -166,6 +183,9 @@ class LocalisationOptions:
     def __post_init__(self) -> None:
         check_int(self.particles, "particles", 1)
         check_int(self.global_particles, "global_particles", 0)
+        check_int(self.runs, "runs", 1)
+        if self.global_horizon_s is not None:
+            _positive(self.global_horizon_s, "global_horizon_s")
         check_int(self.seed, "seed", 0)
         check_int(self.update_every, "update_every", 1)
         check_int(self.reading_stride, "reading_stride", 1)
@@ -190,8 +210,10 @@ class LocalisationOptions:
 
     @classmethod
     def full(cls, **changes) -> "LocalisationOptions":
-        """The unsubsampled reference: an update per firing cycle, every reading, 500 and 2000 particles."""
-        settings = dict(particles=500, global_particles=2000, update_every=6, reading_stride=1)
+        """The unsubsampled reference: an update per firing cycle, every reading, 8 runs of 250 tracking
+        particles, 2000 global particles over the whole log."""
+        settings = dict(particles=250, runs=8, global_particles=2000, global_horizon_s=None, update_every=6,
+                        reading_stride=1)
         settings.update(changes)
         return cls(**settings)
 
@@ -253,42 +275,40 @@ def degraded_odometry(odometry_mm_rad, start, distance_fraction, deg_per_turn, n
 
 # ------------------------------------------------------------------------------ random numbers
 
-@dataclass(frozen=True)
-class CommonRandomNumbers:
-    """Every random number of one run of the filter, shared by all maps.
+def degradation_normals(options: LocalisationOptions, n_readings: int) -> np.ndarray:
+    """The (N - 1, 2) standard normals of the odometry degradation: ``default_rng(seed)``'s first draws."""
+    return np.random.default_rng(options.seed).standard_normal((n_readings - 1, 2))
+
+
+class FilterRandomNumbers(NamedTuple):
+    """Every random number of one filter run, shared by all maps.
 
     Attributes
     ----------
-    degradation : (N - 1, 2) standard normals of the odometry degradation.
-    tracking_start : (M, 3) standard normals of the tracking particles around the start.
-    tracking_motion : (U, M, 3) standard normals of the motion model, per update and particle.
-    tracking_resample : (U,) uniforms in [0, 1) of the low-variance sampler.
-    global_start : (G, 4) uniforms: free cell, x and y within it, heading.
-    global_motion, global_resample : as the tracking ones, for G particles.
+    start : (M, 3) standard normals (tracking: around the start pose) or (M, 4) uniforms
+        (global: free cell, x and y within it, heading).
+    motion : (U, M, 3) standard normals of the motion model, per update and particle.
+    resample : (U,) uniforms in [0, 1) of the low-variance sampler.
     """
 
-    degradation: np.ndarray
-    tracking_start: np.ndarray
-    tracking_motion: np.ndarray
-    tracking_resample: np.ndarray
-    global_start: np.ndarray
-    global_motion: np.ndarray
-    global_resample: np.ndarray
+    start: np.ndarray
+    motion: np.ndarray
+    resample: np.ndarray
 
 
-def common_random_numbers(options: LocalisationOptions, n_readings: int, n_updates: int) -> CommonRandomNumbers:
-    """Draw every random number from ``np.random.default_rng(options.seed)``, in a fixed order."""
-    rng = np.random.default_rng(options.seed)
-    m, g = options.particles, options.global_particles
-    return CommonRandomNumbers(
-        degradation=rng.standard_normal((n_readings - 1, 2)),
-        tracking_start=rng.standard_normal((m, 3)),
-        tracking_motion=rng.standard_normal((n_updates, m, 3)),
-        tracking_resample=rng.random(n_updates),
-        global_start=rng.random((g, 4)),
-        global_motion=rng.standard_normal((n_updates, g, 3)),
-        global_resample=rng.random(n_updates),
-    )
+def tracking_random_numbers(options: LocalisationOptions, n_updates: int, run: int) -> FilterRandomNumbers:
+    """Tracking run ``run``'s numbers, from ``np.random.default_rng((seed, 1, run))``."""
+    rng = np.random.default_rng((options.seed, 1, run))
+    m = options.particles
+    return FilterRandomNumbers(rng.standard_normal((m, 3)), rng.standard_normal((n_updates, m, 3)),
+                               rng.random(n_updates))
+
+
+def global_random_numbers(options: LocalisationOptions, n_updates: int) -> FilterRandomNumbers:
+    """The global filter's numbers, from ``np.random.default_rng((seed, 2))``."""
+    rng = np.random.default_rng((options.seed, 2))
+    g = options.global_particles
+    return FilterRandomNumbers(rng.random((g, 4)), rng.standard_normal((n_updates, g, 3)), rng.random(n_updates))
 
 
 # ------------------------------------------------------------------------------ likelihood field
@@ -319,13 +339,13 @@ def likelihood_fields(maps: np.ndarray, resolution_mm: float, options: Localisat
 def low_variance_resample(weights, offset):
     """Table 4.4: indices of the particles kept, for normalised ``weights`` and ``offset`` in [0, 1).
 
-    One pointer walks the cumulative weights at ``(offset + m) / M``, m = 0..M-1, so particle i
-    is kept floor or ceil of ``M w_i`` times.
+    One pointer walks the cumulative weights at ``(r + m) / M``, m = 0..M-1, r = 1 - offset in
+    (0, 1] (the book's r in (0, 1/M], scaled), so particle i is kept floor or ceil of ``M w_i`` times.
     """
     n = weights.size
     kept = np.empty(n, dtype=np.int64)
     step = 1.0 / n
-    position = offset * step
+    position = (1.0 - offset) * step
     cumulative = weights[0]
     i = 0
     for m in range(n):
@@ -563,14 +583,14 @@ def localisation_scores(maps, grid, odometry, truth_poses, sonar, range_mm, moun
     -------
     dict of str to (K,) ndarray of float64
         ``loc_rms_mm``, ``loc_p95_mm``: RMS and 95th percentile of the tracking estimate's
-        position error, over the updates; ``loc_heading_deg``: its mean absolute heading
-        error; ``loc_lost``: the fraction of updates (equally spaced in readings, so in time)
-        with a position error above ``lost_mm``; ``loc_odometry_rms_mm``: the RMS error of
+        position error over the updates of all runs; ``loc_heading_deg``: its mean absolute
+        heading error; ``loc_lost``: the fraction of updates (equally spaced in readings, so in
+        time) with a position error above ``lost_mm``; ``loc_odometry_rms_mm``: the RMS error of
         the degraded odometry alone, dead-reckoned from the true start (the same for every
         map: what a useless map reaches); ``loc_global_converge_s``: the time, reading index
         x ``reading_period_s`` from the first reading, of the first update after which the
-        global filter's error stays within ``lost_mm`` to the end; ``inf`` if it never
-        does (so it ranks last); NaN with ``global_particles = 0``.
+        global filter's error stays within ``lost_mm`` to the end of its horizon; ``inf`` if it
+        is lost at the horizon's end (so it ranks last); NaN with ``global_particles = 0``.
 
     Raises
     ------
@@ -592,40 +612,45 @@ def localisation_scores(maps, grid, odometry, truth_poses, sonar, range_mm, moun
     odo_rad = np.column_stack([odo[:, :2], np.radians(odo[:, 2])])
     truth_rad = np.column_stack([truth[:, :2], np.radians(truth[:, 2])])
     n_updates = len(range(0, n, options.update_every))
-    draws = common_random_numbers(options, n, n_updates)
     dead_reckoned = degraded_odometry(odo_rad, truth_rad[0], options.degrade_distance_fraction,
-                                      options.degrade_deg_per_turn, draws.degradation)
+                                      options.degrade_deg_per_turn, degradation_normals(options, n))
     updates, motion, beam_start, beam_x, beam_y = _update_plan(n, options, dead_reckoned, index, ranges, mount,
                                                                max_range)
     res_mm = grid.resolution * 1000.0
     fields, outside = likelihood_fields(stack, res_mm, options, max_range)
     alphas = np.asarray(options.motion_alphas, dtype=np.float64)
     spread = np.array([options.start_spread_mm, options.start_spread_mm, math.radians(options.start_spread_deg)])
-    start = truth_rad[0] + spread * draws.tracking_start
-    initial = np.ascontiguousarray(np.broadcast_to(start, (stack.shape[0],) + start.shape))
     corner = (grid.x0 * 1000.0, grid.y0 * 1000.0, res_mm)
-    tracked = mcl_estimates(fields, *corner, outside, initial, motion, draws.tracking_motion,
-                            draws.tracking_resample, alphas, beam_start, beam_x, beam_y,
-                            options.resample_neff_fraction * options.particles)
     truth_at = truth_rad[updates]
-    position, heading = _errors(tracked, truth_at)
-    odometry_position, _ = _errors(dead_reckoned[updates], truth_at)
-    scores = {
-        "loc_rms_mm": np.sqrt(np.mean(position ** 2, axis=1)),
-        "loc_p95_mm": np.percentile(position, 95, axis=1),
-        "loc_heading_deg": heading.mean(axis=1),
-        "loc_lost": np.mean(position > options.lost_mm, axis=1),
-        "loc_odometry_rms_mm": np.full(stack.shape[0], math.sqrt(np.mean(odometry_position ** 2))),
-        "loc_global_converge_s": np.full(stack.shape[0], np.nan),
-    }
+    n_maps = stack.shape[0]
+    position = np.empty((options.runs, n_maps, n_updates))
+    heading = np.empty((options.runs, n_maps, n_updates))
+    for run in range(options.runs):
+        draws = tracking_random_numbers(options, n_updates, run)
+        start = truth_rad[0] + spread * draws.start
+        initial = np.ascontiguousarray(np.broadcast_to(start, (n_maps,) + start.shape))
+        tracked = mcl_estimates(fields, *corner, outside, initial, motion, draws.motion, draws.resample, alphas,
+                                beam_start, beam_x, beam_y, options.resample_neff_fraction * options.particles)
+        position[run], heading[run] = _errors(tracked, truth_at)
+    converge = np.full(n_maps, np.nan)
     if options.global_particles:
-        initial = _global_initial(stack, grid, options, draws.global_start, free)
-        found = mcl_estimates(fields, *corner, outside, initial, motion, draws.global_motion,
-                              draws.global_resample, alphas, beam_start, beam_x, beam_y,
-                              options.resample_neff_fraction * options.global_particles)
-        global_position, _ = _errors(found, truth_at)
-        scores["loc_global_converge_s"] = _convergence_s(global_position, updates, options)
-    return scores
+        horizon = n_updates if options.global_horizon_s is None else int(
+            np.searchsorted(updates * options.reading_period_s, options.global_horizon_s, side="right"))
+        draws = global_random_numbers(options, horizon)
+        found = mcl_estimates(fields, *corner, outside, _global_initial(stack, grid, options, draws.start, free),
+                              motion[:horizon], draws.motion, draws.resample, alphas, beam_start[:horizon + 1],
+                              beam_x, beam_y, options.resample_neff_fraction * options.global_particles)
+        converge = _convergence_s(_errors(found, truth_at[:horizon])[0], updates, options)
+    odometry_position, _ = _errors(dead_reckoned[updates], truth_at)
+    pooled = position.transpose(1, 0, 2).reshape(n_maps, -1)
+    return {
+        "loc_rms_mm": np.sqrt(np.mean(pooled ** 2, axis=1)),
+        "loc_p95_mm": np.percentile(pooled, 95, axis=1),
+        "loc_heading_deg": heading.transpose(1, 0, 2).reshape(n_maps, -1).mean(axis=1),
+        "loc_lost": np.mean(pooled > options.lost_mm, axis=1),
+        "loc_odometry_rms_mm": np.full(n_maps, math.sqrt(np.mean(odometry_position ** 2))),
+        "loc_global_converge_s": converge,
+    }
 
 
 def _convergence_s(position: np.ndarray, updates: np.ndarray, options: LocalisationOptions) -> np.ndarray:

@@ -13,6 +13,10 @@ unknown. The exact definitions are in ``shared/spec/metrics.md``:
   :func:`occupied_f1` (``truth``);
 - over a sweep: :func:`histogram_choice`, :func:`minimum_choice`,
   :func:`mean_choice`, :func:`lexicographic_choice`, :func:`spearman`, :func:`regret` (``selection``);
+- task truth, what a robot can do with a map: :func:`localisation_scores` with
+  :class:`LocalisationOptions` (``localisation``, Monte Carlo localisation of log b in each
+  map) and :func:`navigation_scores` with :class:`NavigationOptions` (``navigation``, paths
+  planned on each map, judged in the truth);
 - the paper's printed results beside ours, for a report: module ``reproduction``.
 
 Array problems raise :class:`MetricInputError`, bad options
@@ -20,7 +24,8 @@ Array problems raise :class:`MetricInputError`, bad options
 ``SonargridError``.
 
 The ``selection`` names (pandas) are imported on first use: a sweep's workers score maps
-and never rank them, so they start without pandas.
+and never rank them, so they start without pandas. The task-truth names are imported on
+first use too (scipy.ndimage and their compiled kernels are needed only when asked for).
 """
 
 import importlib
@@ -95,17 +100,26 @@ __all__ = [
     "sigma_from_moments",
     "vsdns",
     "vsdns_from_moments",
+    "LOCALISATION_COLUMNS",
+    "LocalisationOptions",
+    "localisation_scores",
+    "NAVIGATION_COLUMNS",
+    "NavigationOptions",
+    "navigation_scores",
 ]
 
 _SELECTION = ("DEFAULT_BINS", "HistogramChoice", "Regret", "histogram_choice", "lexicographic_choice",
               "mean_choice", "minimum_choice", "regret", "spearman")
+_TASK_TRUTH = {name: ".localisation" for name in ("LOCALISATION_COLUMNS", "LocalisationOptions", "localisation_scores")}
+_TASK_TRUTH.update({name: ".navigation" for name in ("NAVIGATION_COLUMNS", "NavigationOptions", "navigation_scores")})
+_LAZY = {**{name: ".selection" for name in _SELECTION}, **_TASK_TRUTH}
 
 
 def __dir__():
-    return sorted({*globals(), *_SELECTION})
+    return sorted({*globals(), *_LAZY})
 
 
 def __getattr__(name: str):
-    if name in _SELECTION:
-        return getattr(importlib.import_module(".selection", __name__), name)
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name], __name__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

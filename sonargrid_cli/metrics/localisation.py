@@ -23,8 +23,8 @@ distance_transform_edt``), and the field is ``z_hit N(d; 0, sigma_hit) + z_rand 
 with z_max = the sensor's maximum range, per millimetre. An end point off the grid, or a
 map without occupied cells, gives ``z_rand / z_max`` (d infinite). **No-echo readings**
 (range >= max range) are skipped, as Table 6.3 does: the field has no term for them, and
-a sonar's specular reflections give no echo in front of smooth walls most of the time (61 %
-of the bundled room's readings), so a ``z_max`` term would reward maps that are empty in
+a sonar's specular reflections give no echo in front of smooth walls at glancing angles (39 %
+of the bundled room's log b), so a ``z_max`` term would reward maps that are empty in
 front of walls. Because of that skip the mixture's ``z_max`` weight would multiply every
 weight alike, so it is no option; ``z_hit`` and ``z_rand`` need not sum to 1.
 

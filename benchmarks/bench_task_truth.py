@@ -32,7 +32,11 @@ from scipy.stats import spearmanr  # noqa: E402
 
 from sonargrid_cli.maps import build_maps  # noqa: E402
 from sonargrid_cli.metrics import split_truth  # noqa: E402
-from sonargrid_cli.metrics.localisation import LOCALISATION_COLUMNS, LocalisationOptions, localisation_scores  # noqa: E402
+from sonargrid_cli.metrics.localisation import (  # noqa: E402
+    LOCALISATION_COLUMNS,
+    LocalisationOptions,
+    localisation_scores,
+)
 from sonargrid_cli.metrics.navigation import (  # noqa: E402
     NAVIGATION_COLUMNS,
     NavigationOptions,
@@ -87,7 +91,8 @@ def cost_line(name: str, cpu_ms: float, wall_ms: float, n_maps: int) -> str:
 
 
 def csgraph_cost_ms(free: np.ndarray, starts: np.ndarray) -> float:
-    """CPU ms of one map's searches with scipy: the 8-connected graph of ``free`` built, then Dijkstra from the starts."""
+    """CPU ms of one map's searches with scipy: the 8-connected graph of ``free`` built, then Dijkstra
+    from the starts."""
     cpu = time.process_time()
     ny, nx = free.shape
     index = np.arange(ny * nx).reshape(ny, nx)
@@ -161,7 +166,8 @@ def main() -> None:
     starts, goals = draw_pairs(~truth_blocked, resolution, options)
     free = ~inflate(maps[0] > options.threshold, stencil)
     scipy_ms = csgraph_cost_ms(free, starts)
-    print(f"  scipy.sparse.csgraph.dijkstra, one map's graph and {len(starts)} searches, one variant: {scipy_ms:.2f} ms "
+    print(f"  scipy.sparse.csgraph.dijkstra, one map's graph and {len(starts)} searches, one variant: "
+          f"{scipy_ms:.2f} ms "
           f"CPU (x2 variants: {2 * scipy_ms:.1f} ms per map)")
     for column in NAVIGATION_COLUMNS:
         values = nav[column]

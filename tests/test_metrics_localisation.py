@@ -203,7 +203,8 @@ def reference_scores(maps, grid, odometry, truth_poses, sonar, ranges, mounts, m
             for j in range(options.global_particles):
                 iy, ix = cells[min(int(g.start[j, 0] * len(cells)), len(cells) - 1)]
                 start.append((grid.x0 * 1000.0 + (ix + g.start[j, 1]) * res_mm,
-                              grid.y0 * 1000.0 + (iy + g.start[j, 2]) * res_mm, -math.pi + 2.0 * math.pi * g.start[j, 3]))
+                              grid.y0 * 1000.0 + (iy + g.start[j, 2]) * res_mm,
+                              -math.pi + 2.0 * math.pi * g.start[j, 3]))
             lost = [e > options.lost_mm for e in errors(run_filter(field, start, g.motion, g.resample, horizon))[0]]
             if lost[-1]:
                 converge = math.inf
@@ -354,7 +355,8 @@ def test_refusals():
         localisation_scores(**good, free_mask=np.zeros(grid.shape, dtype=bool))
     for bad in (dict(particles=0), dict(global_particles=-1), dict(motion_alphas=(0.1, 0.1)),
                 dict(motion_alphas=(0.1, -0.1, 0.1, 0.1)), dict(sigma_hit_mm=0.0), dict(z_rand=0.0),
-                dict(threshold=2.0), dict(runs=0), dict(global_horizon_s=0.0), dict(update_every=0), dict(reading_stride=0), dict(resample_neff_fraction=1.5),
+                dict(threshold=2.0), dict(runs=0), dict(global_horizon_s=0.0), dict(update_every=0),
+                dict(reading_stride=0), dict(resample_neff_fraction=1.5),
                 dict(reading_period_s=float("inf")), dict(lost_mm=-1.0), dict(seed=1.5)):
         with pytest.raises(ParameterError):
             LocalisationOptions(**bad)

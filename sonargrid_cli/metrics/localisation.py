@@ -25,8 +25,10 @@ map without occupied cells, gives ``z_rand / z_max`` (d infinite). **No-echo rea
 (range >= max range) are skipped, as Table 6.3 does: the field has no term for them, and
 a sonar's specular reflections give no echo in front of smooth walls at glancing angles (39 %
 of the bundled room's log b), so a ``z_max`` term would reward maps that are empty in
-front of walls. Because of that skip the mixture's ``z_max`` weight would multiply every
-weight alike, so it is no option; ``z_hit`` and ``z_rand`` need not sum to 1.
+front of walls. Because of that skip the mixture's ``z_max`` term (a point mass at the
+maximum range) is zero for every reading used, so it is no option; ``z_hit`` and ``z_rand``
+need not sum to 1 (a common factor cancels in the weights). Like the book's model this
+looks along the acoustic axis only, not across the sonar's cone.
 
 Degraded odometry. b's odometry increments (rotation, translation, rotation) get added
 noise drawn once from the seed, the same for every map: a random walk whose standard
@@ -319,23 +321,23 @@ def global_random_numbers(options: LocalisationOptions, n_updates: int) -> Filte
 # ------------------------------------------------------------------------------ likelihood field
 
 def likelihood_fields(maps: np.ndarray, resolution_mm: float, options: LocalisationOptions,
-                      max_range_mm: float) -> tuple[np.ndarray, float]:
-    """Per map, the log of the likelihood field at every cell, (K, H, W); and its value off the grid.
+                      max_range_mm: float) -> np.ndarray:
+    """Per map, the log of the likelihood field at every cell, with a border of one cell all round
+    holding its value off the grid: (K, H + 2, W + 2).
 
     ``log(z_hit N(d; 0, sigma_hit) + z_rand / max_range_mm)``, d the distance in mm from the cell
-    centre to the nearest occupied (above-threshold) cell centre, infinite without one.
+    centre to the nearest occupied (above-threshold) cell centre, infinite without one and off the grid.
     """
     floor = options.z_rand / max_range_mm
     norm = options.z_hit / (math.sqrt(2.0 * math.pi) * options.sigma_hit_mm)
-    fields = np.empty(maps.shape)
-    for k in range(maps.shape[0]):
+    k_maps, ny, nx = maps.shape
+    fields = np.full((k_maps, ny + 2, nx + 2), math.log(floor))
+    for k in range(k_maps):
         occupied = maps[k] > options.threshold
-        if not occupied.any():
-            fields[k] = math.log(floor)
-            continue
-        d = distance_transform_edt(~occupied) * resolution_mm
-        fields[k] = np.log(norm * np.exp(-0.5 * (d / options.sigma_hit_mm) ** 2) + floor)
-    return fields, math.log(floor)
+        if occupied.any():
+            d = distance_transform_edt(~occupied) * resolution_mm
+            fields[k, 1:-1, 1:-1] = np.log(norm * np.exp(-0.5 * (d / options.sigma_hit_mm) ** 2) + floor)
+    return fields
 
 
 # ------------------------------------------------------------------------------ compiled filter
@@ -363,18 +365,17 @@ def low_variance_resample(weights, offset):
 
 
 @njit(cache=True, nogil=True)
-def mcl_estimates(fields, x0_mm, y0_mm, resolution_mm, outside_loglik, initial, motion, noise, resample_offsets,
-                  alphas, beam_start, beam_x, beam_y, neff_min):
+def mcl_estimates(fields, x0_mm, y0_mm, resolution_mm, initial, motion, noise, resample_offsets, alphas,
+                  beam_start, beam_x, beam_y, neff_min):
     """Monte Carlo localisation in each map; the weighted mean pose after every update, (K, U, 3).
 
     Parameters
     ----------
-    fields : (K, H, W) float64
-        Log-likelihood fields (:func:`likelihood_fields`).
+    fields : (K, H + 2, W + 2) float64
+        Log-likelihood fields with a border of one cell holding the value off the grid
+        (:func:`likelihood_fields`).
     x0_mm, y0_mm, resolution_mm : float
         The grid's lower-left corner and cell size.
-    outside_loglik : float
-        Log-likelihood of an end point off the grid.
     initial : (K, M, 3) float64
         Each map's initial particles (x_mm, y_mm, th_rad).
     motion : (U, 3) float64
@@ -392,7 +393,8 @@ def mcl_estimates(fields, x0_mm, y0_mm, resolution_mm, outside_loglik, initial, 
     neff_min : float
         Resample when the effective number of particles falls below it.
     """
-    n_maps, ny, nx = fields.shape
+    n_maps = fields.shape[0]
+    ny, nx = fields.shape[1] - 2, fields.shape[2] - 2
     n_updates = motion.shape[0]
     m = initial.shape[1]
     out = np.empty((n_maps, n_updates, 3))
@@ -424,19 +426,18 @@ def mcl_estimates(fields, x0_mm, y0_mm, resolution_mm, outside_loglik, initial, 
                     y[j] += t * math.sin(th[j] + r1)
                     th[j] += r1 + r2
                     cos_th[j], sin_th[j] = math.cos(th[j]), math.sin(th[j])
-            # the end points in cells, beam by beam over all particles (one vector loop per beam)
+            # the end points in cells of the padded field, beam by beam over all particles (one
+            # vector loop per beam, no branch): a point off the grid is clamped onto the border
             for j in range(m):
-                gx[j], gy[j] = (x[j] - x0_mm) * per_mm, (y[j] - y0_mm) * per_mm
+                gx[j], gy[j] = (x[j] - x0_mm) * per_mm + 1.0, (y[j] - y0_mm) * per_mm + 1.0
                 gc[j], gs[j] = cos_th[j] * per_mm, sin_th[j] * per_mm
                 total[j] = 0.0
             for b in range(beam_start[u], beam_start[u + 1]):
                 bx, by = beam_x[b], beam_y[b]
                 for j in range(m):
-                    fx = gx[j] + gc[j] * bx - gs[j] * by
-                    fy = gy[j] + gs[j] * bx + gc[j] * by
-                    inside = (fx >= 0.0) & (fx < nx) & (fy >= 0.0) & (fy < ny)
-                    cell = min(max(int(fy), 0), ny - 1) * nx + min(max(int(fx), 0), nx - 1)
-                    total[j] += field[cell] if inside else outside_loglik
+                    fx = min(max(gx[j] + gc[j] * bx - gs[j] * by, 0.0), nx + 1.0)
+                    fy = min(max(gy[j] + gs[j] * bx + gc[j] * by, 0.0), ny + 1.0)
+                    total[j] += field[int(fy) * (nx + 2) + int(fx)]
             best = -np.inf
             for j in range(m):
                 logw[j] += total[j]
@@ -629,7 +630,7 @@ def localisation_scores(maps, grid, odometry, truth_poses, sonar, range_mm, moun
     updates, motion, beam_start, beam_x, beam_y = _update_plan(n, options, dead_reckoned, index, ranges, mount,
                                                                max_range)
     res_mm = grid.resolution * 1000.0
-    fields, outside = likelihood_fields(stack, res_mm, options, max_range)
+    fields = likelihood_fields(stack, res_mm, options, max_range)
     alphas = np.asarray(options.motion_alphas, dtype=np.float64)
     spread = np.array([options.start_spread_mm, options.start_spread_mm, math.radians(options.start_spread_deg)])
     corner = (grid.x0 * 1000.0, grid.y0 * 1000.0, res_mm)
@@ -641,7 +642,7 @@ def localisation_scores(maps, grid, odometry, truth_poses, sonar, range_mm, moun
         draws = tracking_random_numbers(options, n_updates, run)
         start = truth_rad[0] + spread * draws.start
         initial = np.ascontiguousarray(np.broadcast_to(start, (n_maps,) + start.shape))
-        tracked = mcl_estimates(fields, *corner, outside, initial, motion, draws.motion, draws.resample, alphas,
+        tracked = mcl_estimates(fields, *corner, initial, motion, draws.motion, draws.resample, alphas,
                                 beam_start, beam_x, beam_y, options.resample_neff_fraction * options.particles)
         position[run], heading[run] = _errors(tracked, truth_at)
     converge = np.full(n_maps, np.nan)
@@ -649,7 +650,7 @@ def localisation_scores(maps, grid, odometry, truth_poses, sonar, range_mm, moun
         horizon = n_updates if options.global_horizon_s is None else int(
             np.searchsorted(updates * options.reading_period_s, options.global_horizon_s, side="right"))
         draws = global_random_numbers(options, horizon)
-        found = mcl_estimates(fields, *corner, outside, _global_initial(stack, grid, options, draws.start, free),
+        found = mcl_estimates(fields, *corner, _global_initial(stack, grid, options, draws.start, free),
                               motion[:horizon], draws.motion, draws.resample, alphas, beam_start[:horizon + 1],
                               beam_x, beam_y, options.resample_neff_fraction * options.global_particles)
         converge = _convergence_s(_errors(found, truth_at[:horizon])[0], updates, options)

@@ -111,6 +111,13 @@ def csgraph_cost_ms(free: np.ndarray, starts: np.ndarray) -> float:
     return (time.process_time() - cpu) * 1000.0
 
 
+def describe(scores: dict) -> None:
+    for column in LOCALISATION_COLUMNS:
+        values = scores[column]
+        never = f", inf (never found) in {np.isinf(values).mean():.0%}" if np.isinf(values).any() else ""
+        print(f"  {column}: median {np.median(values):.3g}, range {values.min():.3g}..{values.max():.3g}{never}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", type=Path, default=ROOT / "configs" / "paper.yaml")
@@ -140,14 +147,14 @@ def main() -> None:
     _, cpu_ms, wall_ms = timed(localisation_scores, maps, *loc_args, default.replace(global_particles=0))
     print("  " + cost_line("  of which tracking", cpu_ms, wall_ms, n_maps))
     other_seed, _, _ = timed(localisation_scores, maps, *loc_args, default.replace(seed=1))
-    for column in LOCALISATION_COLUMNS:
-        values = scores[column]
-        print(f"  {column}: median {np.median(values):.3g}, range {values.min():.3g}..{values.max():.3g}")
+    describe(scores)
     if not args.skip_full:
         print(f"localisation, full: {full}")
         reference, cpu_ms, wall_ms = timed(localisation_scores, maps, *loc_args, full)
         print("  " + cost_line("full", cpu_ms, wall_ms, n_maps))
-        print(f"  Spearman over {n_maps} maps, default vs full | default vs default with seed 1:")
+        describe(reference)
+        print(f"  Spearman over {n_maps} maps, default vs full | default vs default with seed 1 (another "
+              "degradation, other particle noise):")
         for column in LOCALISATION_COLUMNS[:4] + LOCALISATION_COLUMNS[5:]:
             against_full = spearmanr(scores[column], reference[column])[0]
             against_seed = spearmanr(scores[column], other_seed[column])[0]

@@ -36,7 +36,8 @@ deviation is ``degrade_distance_fraction`` of the distance after one metre trave
 (variance growing linearly with distance) and ``degrade_deg_per_turn`` degrees after one
 full 360-degree turn (variance growing linearly with the angle turned), so it does not
 depend on the reading rate. On the bundled log b (48 m, twelve half turns) the added error
-alone is of the order of 0.35 m along the path and 12 degrees of heading.
+alone is of the order of 0.35 m along the path and 12 degrees of heading (standard
+deviations at the end); its RMS position error over the run is 0.68 m for seed 0.
 
 Common random numbers. Every random number is drawn up front and handed to the compiled
 kernel, so every map of a sweep sees the same noise and the differences between maps'
@@ -48,10 +49,17 @@ resampling offsets from ``np.random.default_rng((seed, 1, run))``
 
 Cost. The kernel (``numba.njit(cache=True, nogil=True)``) loops over the maps inside; per
 map it costs particles x (updates + echo readings) simple steps (the end points, one field
-look-up each) and one distance transform. The defaults cost about 2 x 100 tracking
-particles and 300 global ones over the first 30 s; :meth:`LocalisationOptions.full` (8 x 250
-tracking particles, 2000 global ones over the whole log) is the reference they are checked
-against. ``benchmarks/bench_task_truth.py`` measures both and their rank agreement.
+look-up each), particles x updates motion steps (four sines and cosines, one exponential)
+and one distance transform. The defaults (150 tracking particles, 1000 global ones over the
+first 30 s, all readings) are checked against :meth:`LocalisationOptions.full` (8 runs of 250
+tracking particles, 2000 global ones over the whole log): on the bundled room their
+tracking scores rank 240 maps alike (Spearman about 0.98 for ``loc_rms_mm``, 0.99 for
+``loc_heading_deg``); leaving readings out or changing the update schedule does not
+(0.81 for a reading stride of 2, 0.93 for an update per firing cycle). The global
+filter's convergence time is mostly chance in that symmetric room: the full filter under
+another seed ranks the maps with Spearman 0.13 against itself, so read
+``loc_global_converge_s`` as found or not (finite or inf) rather than as a ranking.
+``benchmarks/bench_task_truth.py`` measures the costs and the agreement.
 
 References
 ----------
@@ -168,9 +176,9 @@ class LocalisationOptions:
         Position error beyond which the robot counts as lost.
     """
 
-    particles: int = 100
-    global_particles: int = 300
-    runs: int = 2
+    particles: int = 150
+    global_particles: int = 1000
+    runs: int = 1
     global_horizon_s: float | None = 30.0
     seed: int = 0
     motion_alphas: tuple = (0.02, 0.02, 0.05, 0.01)

@@ -36,10 +36,12 @@ success), and the three again with the suffix ``_unknown_blocked``.
 Planner: Dijkstra's algorithm with a binary heap, compiled with numba
 (``njit(cache=True, nogil=True)``), from each start until all its goals are settled,
 predecessors kept for the paths. Why not a library: scikit-image (``graph.MCP_Geometric``)
-is not installed, and ``scipy.sparse.csgraph.dijkstra`` needs a sparse graph per map
-(built for every map of a sweep and both variants, a few milliseconds each on 10^4
-cells) and searches the whole graph from each start; the compiled search stops at the
-last goal and needs no graph. Measured in ``benchmarks/bench_task_truth.py``.
+is not installed (a heavy dependency for one search), and ``scipy.sparse.csgraph.dijkstra``
+needs a sparse graph per map and variant and searches the whole graph from each start: on
+the bundled room (10^4 cells, 10 starts) that costs about 21 ms per map and variant,
+against about 7 ms per map for both variants here (``benchmarks/bench_task_truth.py``;
+1440 maps in about 5 s on 2 cores). The compiled search stops at its last goal and needs
+no graph.
 
 References
 ----------

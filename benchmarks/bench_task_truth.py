@@ -11,6 +11,19 @@ time, so other processes on a shared machine do not count) and the wall time, th
 (and of the default options against themselves under another seed: the noise floor);
 for :func:`navigation_scores`, the same costs, and the cost of one map's searches with
 ``scipy.sparse.csgraph.dijkstra`` (graph built per map) for comparison.
+
+Figures of 2026-12-18 (AMD EPYC, avx512f absent, 2 cores shared with other jobs: load
+average about 7, so the CPU times are pessimistic), 240 maps, log b of 7500 readings (4613
+echoes, 300 s):
+
+- localisation, defaults: 12.9 ms CPU per map (tracking 7.8, global 5.1); 1440 maps on
+  2 cores 9.3 s (tracking alone 5.6 s);
+- localisation, full: 208 ms CPU per map; 1440 maps on 2 cores 150 s;
+- Spearman default vs full: loc_rms_mm 0.986, loc_p95_mm 0.958, loc_heading_deg 0.995,
+  loc_lost 0.999, loc_global_converge_s 0.49 (default vs default with seed 1: 0.971,
+  0.904, 0.989, 0.999, 0.06);
+- navigation: 8.0 ms CPU per map (both variants, 10 searches each); 1440 maps on 2 cores
+  5.8 s; scipy's csgraph: 24 ms per map and variant.
 """
 
 from __future__ import annotations

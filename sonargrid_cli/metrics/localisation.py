@@ -53,9 +53,10 @@ look-up each), particles x updates motion steps (four sines and cosines, one exp
 and one distance transform. The defaults (150 tracking particles, 1000 global ones over the
 first 30 s, all readings) are checked against :meth:`LocalisationOptions.full` (8 runs of 250
 tracking particles, 2000 global ones over the whole log): on the bundled room their
-tracking scores rank 240 maps alike (Spearman about 0.98 for ``loc_rms_mm``, 0.99 for
-``loc_heading_deg``); leaving readings out or changing the update schedule does not
-(0.81 for a reading stride of 2, 0.93 for an update per firing cycle). The global
+tracking scores rank 240 maps alike (Spearman 0.986 for ``loc_rms_mm``, 0.958 for
+``loc_p95_mm``, 0.995 for ``loc_heading_deg``); leaving readings out or changing the update
+schedule does not (on 120 maps: 0.81 for a reading stride of 2, 0.93 for an update per
+firing cycle). The global
 filter's convergence time is mostly chance in that symmetric room: the full filter under
 another seed ranks the maps with Spearman 0.13 against itself, so read
 ``loc_global_converge_s`` as found or not (finite or inf) rather than as a ranking.

@@ -363,3 +363,33 @@ def test_batched_ds_kernel_counts_total_conflict_as_the_per_set_kernel():
             assert np.array_equal(got[member], want)
     assert many[3][1, 0] == 1 and many[0][1, 0, cell].tolist() == [1.0, 0.0, 0.0]  # the K = 1 set keeps its O
     assert many[3][0, 0] == 0  # max_occupied 0.98: no total conflict
+
+
+@pytest.mark.parametrize("name", ["bayes", "dempster-shafer", "himm"])
+def test_every_rule_meets_the_fusion_interface(name):
+    """Each registered rule's maps are what rules.FusedMap / FusedMaps write down, and a batched
+    rule's K maps equal its one-set maps (the sweep runs the first, map and report the second)."""
+    from sonargrid_cli.fusion import rules
+
+    rule = rules.get(name)
+    readings = Readings(np.array([1.0, 1.1, 1.2]), np.array([1.3, 1.3, 1.25]), np.array([0.0, 10.0, -5.0]),
+                        np.array([0.9, 1.0, 0.4]), np.zeros(3, bool))
+    table = build_table(readings, ROW_GRID, 40.0, 2.0)
+    models = [ParameterizedModel(p5=15.0), ParameterizedModel(p5=25.0, p3=1.5)]
+    one = [rule.build(table, m, parts=2) for m in models]
+    for built in one:
+        assert isinstance(built, rules.FusedMap)
+        assert built.posterior().shape == ROW_GRID.shape and built.part_posterior(1).shape == ROW_GRID.shape
+        assert set(built.measures()) == set(rule.measures)
+    if not rule.batched:
+        with pytest.raises(ParameterError, match="one parameter set at a time"):
+            rule.build_many(table, models)
+        return
+    many = rule.build_many(table, models, parts=2)
+    assert isinstance(many, rules.FusedMaps)
+    for k, built in enumerate(one):
+        np.testing.assert_array_equal(many.posteriors()[k], built.posterior())
+        np.testing.assert_array_equal(many.part_posteriors(1)[k], built.part_posterior(1))
+        assert many.sampled_cells[k] == built.sampled_cells
+        for column, values in many.measures().items():
+            assert values[k] == pytest.approx(built.measures()[column], rel=1e-12)

@@ -1,10 +1,11 @@
 """Fusion rules behind one interface: a rule is its cell state, its compiled accumulate and its readout.
 
 Every rule's :meth:`FusionRule.build` takes a geometry table and a sensor model and
-returns a map object with ``posterior()`` (the probability map shown and scored),
+returns a :class:`FusedMap`: ``posterior()`` (the probability map shown and scored),
 ``part_posterior(part)`` (the map of the interleaved parts), ``moments`` (the per-cell
 sums VSDNS needs, or None when the rule keeps none) and ``measures()`` (the rule's own
-ground-free numbers, e.g. Dempster-Shafer's conflict). Nothing downstream branches on
+ground-free numbers, e.g. Dempster-Shafer's conflict); a rule that batches also has
+:meth:`FusionRule.build_many`, returning :class:`FusedMaps`. Nothing downstream branches on
 the rule (as Cartographer's range-data inserters; conventions.md section 6).
 
 - ``bayes``: summed log-odds (the paper's; ``bayes.build_map``), the default;
@@ -16,9 +17,55 @@ the rule (as Cartographer's range-data inserters; conventions.md section 6).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import Callable, Mapping, Protocol, runtime_checkable
+
+import numpy as np
 
 from ..errors import ParameterError
+
+
+@runtime_checkable
+class FusedMap(Protocol):
+    """What a rule's :meth:`FusionRule.build` returns: one parameter set's map of one log."""
+
+    def posterior(self) -> np.ndarray:
+        """The probability map shown and scored, (ny, nx)."""
+
+    def part_posterior(self, part: int) -> np.ndarray:
+        """The map of the readings of firing cycles ``part, part + parts, ...`` alone."""
+
+    @property
+    def moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Per cell: count, sum and sum of squares of P(s|O) - 0.5 (VSDNS), or None if not kept."""
+
+    @property
+    def sampled_cells(self) -> int:
+        """Cells the rule updated at least once."""
+
+    def measures(self) -> dict:
+        """The rule's own ground-free numbers, keyed as :attr:`FusionRule.measures`."""
+
+
+@runtime_checkable
+class FusedMaps(Protocol):
+    """What a rule's :meth:`FusionRule.build_many` returns: K parameter sets' maps, set axis first."""
+
+    def posteriors(self) -> np.ndarray:
+        """The K maps, (K, ny, nx)."""
+
+    def part_posteriors(self, part: int) -> np.ndarray:
+        """The K maps of one interleaved part, (K, ny, nx)."""
+
+    @property
+    def moments(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """(K, cells) count, sum and sum of squares, or None if not kept."""
+
+    @property
+    def sampled_cells(self) -> np.ndarray:
+        """Per map, the cells updated at least once, (K,)."""
+
+    def measures(self) -> dict:
+        """The rule's own numbers, each (K,)."""
 
 
 @dataclass(frozen=True)

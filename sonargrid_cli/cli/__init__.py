@@ -22,6 +22,7 @@ COMMANDS = {
     "sim-robot": ("sim_robot_cmd", "sim_robot"),
     "import": ("import_cmd", "import_group"),
     "map": ("map_cmd", "map_command"),
+    "stats": ("stats_cmd", "stats"),
     "sweep": ("sweep_cmd", "sweep"),
     "report": ("report_cmd", "report"),
     "study": ("study_cmd", "study"),

@@ -1,0 +1,1 @@
+"""Analyses of sonar logs beyond mapping: per-sonar statistics (``sonargrid stats``)."""

@@ -203,3 +203,16 @@ def test_cli_bad_file_is_one_line(tmp_path, text, expected):
 def test_cli_missing_file(tmp_path):
     result = CliRunner().invoke(main, ["stats", str(tmp_path / "nope.sonarlog")])
     assert result.exit_code == 1 and "no such log file" in result.output
+
+
+def test_set_aside_a_device_code():
+    # sonar 0: 1000, 2465, 2465, 5000 -> with 2465 set aside: 2 readings, no-echo 0.5, set_aside 0.5
+    rows = [(k, 0, 0, 0, 0, r) for k, r in enumerate([1000, 2465, 2465, 5000])]
+    log = parse_log(_log_text(rows))
+    t = st.sonar_stats(log, set_aside=(2465,))
+    assert t.loc[0, "readings"] == 2 and t.loc[0, "no_echo"] == 0.5
+    assert t.loc[0, "set_aside"] == 0.5 and t.loc[0, "q50_mm"] == 1000
+    plain = st.sonar_stats(log)
+    assert "set_aside" not in plain.columns and plain.loc[0, "mode_mm"] == 2465
+    result = CliRunner().invoke(main, ["stats", "--help"])
+    assert "--set-aside" in result.output

@@ -88,11 +88,15 @@ def _rates(log: SonarLog) -> dict[int, float]:
     return out
 
 
-def sonar_stats(log: SonarLog, mask: np.ndarray | None = None, sonars=None) -> pd.DataFrame:
+def sonar_stats(log: SonarLog, mask: np.ndarray | None = None, sonars=None, set_aside=()) -> pd.DataFrame:
     """The per-sonar table of ``log`` (index ``sonar``, columns :data:`STAT_COLUMNS`).
 
     ``mask`` (a bool per reading) restricts every column but ``rate_hz`` to the readings
-    it keeps (e.g. :func:`straight_mask`). ``sonars`` lists the sonars to report
+    it keeps (e.g. :func:`straight_mask`). ``set_aside`` lists ranges (mm) that are a
+    device's code rather than an echo (e.g. a fixed value many sonars report at the same
+    instant): readings at exactly one of them are left out of every other column and
+    counted in an added column ``set_aside`` (their share of the sonar's readings, before
+    leaving them out; ``readings`` counts the rest). ``sonars`` lists the sonars to report
     (default: the header's ``used_sonars``, else every sonar with a reading); a sonar
     without readings gets 0 readings and NaN elsewhere.
     """
@@ -111,11 +115,13 @@ def sonar_stats(log: SonarLog, mask: np.ndarray | None = None, sonars=None) -> p
     keep = np.ones(len(frame), dtype=bool) if mask is None else mask
     sonar_col = frame["sonar"].to_numpy()
     ranges = frame["range_mm"].to_numpy(dtype=float)
+    coded = np.isin(ranges, np.asarray(list(set_aside), dtype=float))
     rows = []
     for s in sonars:
         if not 0 <= s < len(mounts):
             raise InputError(log.path, f"sonar {s} is not in the log's header (it has sonars 0-{len(mounts) - 1})")
-        sel = keep & (sonar_col == s)
+        before = keep & (sonar_col == s)
+        sel = before & ~coded
         n = int(sel.sum())
         echoes = ranges[sel & ~silent]
         row = {"sonar": s, "mount_deg": float(mounts[s, 2]), "readings": n,
@@ -130,8 +136,12 @@ def sonar_stats(log: SonarLog, mask: np.ndarray | None = None, sonars=None) -> p
             row["mode_share"] = float(counts[k] / n)
         else:
             row.update({c: float("nan") for c in QUANTILE_COLUMNS + ("mode_mm", "mode_share")})
+        if set_aside:
+            total = int(before.sum())
+            row["set_aside"] = float(coded[before].mean()) if total else float("nan")
         rows.append(row)
-    table = pd.DataFrame(rows, columns=["sonar", *STAT_COLUMNS]).set_index("sonar")
+    columns = ["sonar", *STAT_COLUMNS] + (["set_aside"] if set_aside else [])
+    table = pd.DataFrame(rows, columns=columns).set_index("sonar")
     table["readings"] = table["readings"].astype(np.int64)
     return table
 
@@ -284,7 +294,7 @@ def format_table(table: pd.DataFrame, title: str | None = None) -> str:
     def fmt(col: str, v) -> str:
         if isinstance(v, float) and math.isnan(v):
             return "-"
-        if col.startswith(("no_echo", "mode_share", "echo_share")) or col.endswith("_rel"):
+        if col.startswith(("no_echo", "mode_share", "echo_share", "set_aside")) or col.endswith("_rel"):
             return f"{v:+.3f}" if col.endswith(("_diff", "_rel")) else f"{v:.3f}"
         if col.startswith("rate_hz"):
             return f"{v:+.2f}" if col.endswith("_diff") else f"{v:.2f}"

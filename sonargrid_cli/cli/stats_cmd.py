@@ -47,6 +47,9 @@ def _names(paths: list[Path]) -> list[str]:
               help="Readings in the straight-stretch window.")
 @click.option("--straight-deg", type=FiniteFloat(min=0, min_open=True), default=st.STRAIGHT_MAX_TURN_DEG,
               show_default=True, help="Heading change below which a window is straight, degrees.")
+@click.option("--set-aside", "set_aside", multiple=True, type=FiniteFloat(min=0), metavar="MM",
+              help="A range (mm, repeatable) that is a device's code, not an echo: readings at exactly "
+                   "this value are left out and their share shown as set_aside.")
 @click.option("--world", type=click.Path(path_type=Path),
               help="World YAML or bundled name to cast each sonar's axis into, for every log "
                    "[default: each log header's world, if any].")
@@ -59,7 +62,7 @@ def _names(paths: list[Path]) -> list[str]:
 @click.option("--png", type=click.Path(path_type=Path), help="Save a figure of the table.")
 @click.option("--force", is_flag=True, help="Overwrite --csv and --png if they exist.")
 @one_line_errors
-def stats(log, log2, straight, straight_window, straight_deg, world, start_pose, csv, png, force):
+def stats(log, log2, straight, straight_window, straight_deg, set_aside, world, start_pose, csv, png, force):
     """Per-sonar facts of LOG (and LOG2 beside it, with their difference).
 
     For each sonar of the header's used_sonars: its mount angle, readings, rate (Hz,
@@ -90,7 +93,7 @@ def stats(log, log2, straight, straight_window, straight_deg, world, start_pose,
     tables, incidences = {}, {}
     for name, path, sonar_log in zip(names, paths, logs):
         mask = st.straight_mask(sonar_log, straight_window, straight_deg) if straight else None
-        tables[name] = st.sonar_stats(sonar_log, mask)
+        tables[name] = st.sonar_stats(sonar_log, mask, set_aside=set_aside)
         kept = len(sonar_log) if mask is None else int(mask.sum())
         span = (float(sonar_log.frame["t_s"].iloc[-1] - sonar_log.frame["t_s"].iloc[0])
                 if len(sonar_log) else 0.0)

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
 from ..yamlfile import YamlDocument, load_yaml
 
-TOP_KEYS = ("name", "worlds", "seeds", "sweep", "robot", "jobs")
+TOP_KEYS = ("name", "worlds", "seeds", "sweep", "robot", "jobs", "materials")
 _NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 MAX_CASES = 1000
 MAX_SEED = 2**63 - 1  # 19 digits: the case's directory name (seed-<k>) stays short
@@ -45,6 +45,8 @@ class StudyConfig:
     robot: str
     jobs: int | None
     source: Path | None = None
+    # material name -> keys, replacing (or adding) that material in every world of the study
+    materials: dict = field(default_factory=dict)
 
     def cases(self) -> list[StudyCase]:
         """Every (world, seed), world by world."""
@@ -113,7 +115,22 @@ def parse_study(doc: YamlDocument) -> StudyConfig:
     jobs = data.get("jobs")
     if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, int) or not 1 <= jobs <= 1024):
         raise doc.error(("jobs",), f"must be a whole number in 1..1024, got {jobs!r}")
-    return StudyConfig(name, tuple(entries), tuple(seeds), sweep, robot, jobs, doc.path)
+    materials = _materials(doc, data.get("materials"))
+    return StudyConfig(name, tuple(entries), tuple(seeds), sweep, robot, jobs, doc.path, materials)
+
+
+def _materials(doc: YamlDocument, value) -> dict:
+    """The study's ``materials:``: name -> material keys, checked as a world file's are."""
+    if value is None:
+        return {}
+    if not isinstance(value, dict) or not value:
+        raise doc.error(("materials",), "must be a mapping of material name -> material keys "
+                        "(reflectivity, roughness_mm, diffuse_db, edge_db, sonar_visible)")
+    from ..sim.world import _material  # the world file's own check, so both refuse the same
+
+    for name, mdoc in value.items():
+        _material(mdoc, ("materials", name), doc)
+    return {str(name): dict(mdoc) for name, mdoc in value.items()}
 
 
 def load_study(path: str | Path) -> StudyConfig:

@@ -21,8 +21,8 @@ from ..errors import InputError
 from ..logs import load_robot, write_log
 from ..sim.drive import load_drive
 from ..sim.experiment import simulate_run, true_map
-from ..sim.world import load_world
-from ..yamlfile import read_yaml_file
+from ..sim.world import load_world, world_from_dict
+from ..yamlfile import YamlDocument, load_yaml, read_yaml_file
 from .config import StudyCase, StudyConfig
 from .verdict import across, across_task, case_rows, task_rows
 
@@ -52,6 +52,8 @@ def _digest(config: StudyConfig) -> str:
         h.update(drive.read_bytes())
     h.update(config.sweep.read_bytes())
     h.update(json.dumps([config.seeds, config.robot, [w[0] for w in config.worlds]]).encode())
+    if config.materials:  # (a study without them keeps the digest it always had)
+        h.update(json.dumps(config.materials, sort_keys=True).encode())
     return h.hexdigest()[:16]
 
 
@@ -97,30 +99,56 @@ def _record_seconds(out_dir: Path, label: str, seconds: float, add: bool = False
     _write_manifest(out_dir, manifest)
 
 
-def _simulate_run(case: StudyCase, case_dir: Path, robot, run: int) -> float:
+def world_data(world_file: Path, materials: dict | None = None) -> YamlDocument:
+    """A world file's document, its ``materials:`` updated with the study's ``materials``
+    (a world that names one of them gets the study's, everywhere it uses it)."""
+    doc = load_yaml(world_file, "world")
+    if not materials or not isinstance(doc.data, dict):
+        return doc
+    data = dict(doc.data)
+    data["materials"] = {**dict(data.get("materials") or {}), **materials}
+    return YamlDocument(doc.path, data, doc.lines)
+
+
+def _write_world(world_file: Path, materials: dict | None, target: Path) -> None:
+    """The case's world.yaml: the world file as it is, or with the study's materials in it."""
+    if not materials:
+        shutil.copyfile(world_file, target)
+        return
+    import yaml
+
+    note = (f"# {world_file} with the study's materials (they replace the world's materials of the "
+            f"same names)\n")
+    tmp = target.with_name(f".{target.name}.tmp")
+    tmp.write_text(note + yaml.safe_dump(world_data(world_file, materials).data, sort_keys=False))
+    tmp.replace(target)
+
+
+def _simulate_run(case: StudyCase, case_dir: Path, robot, run: int, materials: dict | None = None) -> float:
     """One of the case's runs, written whole (a temporary file renamed into place); its seconds."""
     started = time.perf_counter()
-    world, drive = load_world(case.world), load_drive(case.drive)
+    world, drive = world_from_dict(world_data(case.world, materials)), load_drive(case.drive)
     header, frame = simulate_run(world, drive, robot, seed=case.seed, run=run)
     header.update(world="world.yaml", world_source=str(case.world), drive=str(case.drive))
     write_log(case_dir / f"run-{run}.sonarlog", header, frame)
     return time.perf_counter() - started
 
 
-def simulate_cases(cases, out_dir: Path, robot, n_jobs: int, echo=print) -> float:
+def simulate_cases(cases, out_dir: Path, robot, n_jobs: int, echo=print, materials: dict | None = None) -> float:
     """Every run of ``cases`` not yet simulated (same seed: same runs), on ``n_jobs`` worker
     processes at once, and each case's copy of its world; returns the wall time.
 
     The simulator runs in Python and numpy, one core a run, so the runs of all cases are
     shared out to the workers before any sweep starts (a case's two runs in parallel, and
     no core idle while one long world is simulated). A run interrupted is not kept.
+    ``materials`` (the study's) replace the worlds' materials of the same names.
     """
     todo = []
     for case in cases:
         case_dir = out_dir / case.world_name / f"seed-{case.seed}"
         case_dir.mkdir(parents=True, exist_ok=True)
         if not (case_dir / "world.yaml").exists():
-            shutil.copyfile(case.world, case_dir / "world.yaml")
+            _write_world(case.world, materials, case_dir / "world.yaml")
         todo += [(case, case_dir, k) for k in range(1, RUNS + 1) if not (case_dir / f"run-{k}.sonarlog").exists()]
     if not todo:
         return 0.0
@@ -129,11 +157,11 @@ def simulate_cases(cases, out_dir: Path, robot, n_jobs: int, echo=print) -> floa
     echo(f"simulating {len(todo)} runs on {workers} worker process{'es' if workers > 1 else ''}")
     if workers == 1:
         for case, case_dir, k in todo:
-            _simulate_run(case, case_dir, robot, k)
+            _simulate_run(case, case_dir, robot, k, materials)
     else:
         from joblib import Parallel, delayed
 
-        tasks = (delayed(_simulate_run)(case, case_dir, robot, k) for case, case_dir, k in todo)
+        tasks = (delayed(_simulate_run)(case, case_dir, robot, k, materials) for case, case_dir, k in todo)
         for done, _ in enumerate(Parallel(n_jobs=workers, backend="loky", return_as="generator")(tasks), 1):
             if done % max(1, len(todo) // 10) == 0 or done == len(todo):
                 echo(f"  simulated {done} of {len(todo)} runs ({time.perf_counter() - started:.0f} s)")
@@ -172,7 +200,8 @@ def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int 
     rows: list[dict] = []
     task: list[dict] = []
     interrupted = False
-    simulation_s = simulate_cases(cases, out_dir, robot, jobs or config.jobs or os.cpu_count() or 1, echo)
+    simulation_s = simulate_cases(cases, out_dir, robot, jobs or config.jobs or os.cpu_count() or 1, echo,
+                                  config.materials)
     if simulation_s:
         _record_seconds(out_dir, SIMULATION, simulation_s, add=True)
     sweeps_started = time.perf_counter()

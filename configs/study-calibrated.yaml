@@ -23,6 +23,6 @@ worlds:
 seeds: [1, 2, 3]
 sweep: paper.yaml
 materials:   # real-wall of configs/worlds/corridor-real.yaml, the fit
-  paint: {reflectivity: 1.0, roughness_mm: 1.0, diffuse_db: -10.0, edge_db: -25.0}
-  block: {reflectivity: 1.0, roughness_mm: 1.0, diffuse_db: -10.0, edge_db: -25.0}
-  brick: {reflectivity: 1.0, roughness_mm: 1.0, diffuse_db: -10.0, edge_db: -25.0}
+  paint: {reflectivity: 1.0, roughness_mm: 0.2, diffuse_db: -10.0, edge_db: -15.0}
+  block: {reflectivity: 1.0, roughness_mm: 0.2, diffuse_db: -10.0, edge_db: -15.0}
+  brick: {reflectivity: 1.0, roughness_mm: 0.2, diffuse_db: -10.0, edge_db: -15.0}

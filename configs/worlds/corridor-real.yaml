@@ -9,7 +9,7 @@
 name: corridor-real
 drive: ../drives/corridor-real.yaml
 materials:
-  real-wall: {reflectivity: 1.0, roughness_mm: 1.0, diffuse_db: -10.0, edge_db: -25.0}
+  real-wall: {reflectivity: 1.0, roughness_mm: 0.2, diffuse_db: -10.0, edge_db: -15.0}
 walls:
   - {points: [[1.142, 0.885], [1.237, 1.273], [2.111, 1.060], [2.016, 0.672]], material: wood}   # door recess: jambs and leaf
   - {points: [[2.114, 0.648], [2.208, 1.037], [3.083, 0.823], [2.988, 0.435]], material: wood}   # door recess: jambs and leaf
@@ -17,7 +17,7 @@ walls:
   - {points: [[5.426, -0.393], [5.563, -0.017], [6.408, -0.327], [6.271, -0.702]], material: wood}   # door recess: jambs and leaf
   - {points: [[8.061, -1.645], [8.305, -1.327], [9.018, -1.876], [8.775, -2.193]], material: wood}   # door recess: jambs and leaf
   - {points: [[10.771, -3.777], [11.029, -3.471], [11.718, -4.050], [11.460, -4.356]], material: wood}   # door recess: jambs and leaf
-  - {points: [[-0.704, 1.335], [1.142, 0.885]], material: real-wall}
+  - {points: [[-4.104, 2.164], [1.142, 0.885]], material: real-wall}
   - {points: [[2.016, 0.672], [2.114, 0.648]], material: real-wall}
   - {points: [[2.988, 0.435], [3.529, 0.303], [4.393, -0.014]], material: real-wall}
   - {points: [[5.238, -0.324], [5.426, -0.393]], material: real-wall}
@@ -27,9 +27,9 @@ walls:
   - {points: [[3.656, -2.023], [3.519, -2.399], [4.364, -2.708], [4.501, -2.333]], material: wood}   # door recess: jambs and leaf
   - {points: [[7.073, -3.585], [6.830, -3.902], [7.543, -4.450], [7.787, -4.133]], material: wood}   # door recess: jambs and leaf
   - {points: [[9.700, -5.672], [9.443, -5.978], [10.132, -6.558], [10.389, -6.251]], material: wood}   # door recess: jambs and leaf
-  - {points: [[-1.211, -0.744], [2.906, -1.748], [3.656, -2.023]], material: real-wall}
+  - {points: [[-4.611, 0.084], [2.906, -1.748], [3.656, -2.023]], material: real-wall}
   - {points: [[4.501, -2.333], [6.307, -2.995], [7.073, -3.585]], material: real-wall}
   - {points: [[7.787, -4.133], [8.767, -4.887], [9.700, -5.672]], material: real-wall}
   - {points: [[10.389, -6.251], [10.821, -6.614], [12.410, -9.263]], material: real-wall}
   - {points: [[12.410, -9.263], [14.245, -8.162]], material: real-wall}
-  - {points: [[-0.704, 1.335], [-1.211, -0.744]], material: real-wall}
+  - {points: [[-4.104, 2.164], [-4.611, 0.084]], material: real-wall}

@@ -47,8 +47,8 @@ NO_ECHO_TOL, QUANTILE_TOL = 0.05, 0.10  # the issue's acceptance: within 0.05 an
 # the residuals flat over S_d -15..-5 dB; this grid picks within that (one seed: a run of
 # the drive is three passes with their own noise).
 GRID = {
-    "diffuse_db": [-20.0, -15.0, -12.0, -10.0, -8.0, -5.0],
-    "roughness_mm": [0.2, 1.0, 3.0],
+    "diffuse_db": [-20.0, -15.0, -10.0],
+    "roughness_mm": [0.2, 1.0],
     "reflectivity": [1.0],
     "edge_db": [-25.0, -15.0],
 }

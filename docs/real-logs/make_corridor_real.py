@@ -42,7 +42,7 @@ DRIVE = ROOT / "configs" / "drives" / "corridor-real.yaml"
 PATH = [(0.0, 0.0), (3.2, -0.78), (6.8, -2.1), (9.4, -4.1), (11.6, -5.95), (12.35, -7.2)]
 LEFT_M, RIGHT_M = 1.13, 1.01  # centre of the robot to the walls
 END_BEYOND_M = 1.8  # the end wall, beyond the last point of the path
-START_BEHIND_M = 1.0  # the wall behind the start
+START_BEHIND_M = 4.5  # the wall behind the start: the corridor goes on (on the way back the front sonars see no wall near)
 # door recesses: (side, distance along the path of the recess centre, m), each 0.8 m or more from a bend
 DOORS = [("left", 1.35), ("left", 2.35), ("left", 4.6), ("left", 5.7), ("left", 8.3), ("left", 11.7),
          ("right", 4.6), ("right", 8.7), ("right", 12.1)]
@@ -59,7 +59,7 @@ ODOMETRY = [(0.18, -0.02), (0.49, -0.11), (0.94, -0.25), (1.45, -0.40), (2.04, -
             (12.07, -6.83), (12.34, -7.18)]
 
 #: The fitted material (fit_corridor_real.py): every wall of the world.
-MATERIAL = {"reflectivity": 1.0, "roughness_mm": 1.0, "diffuse_db": -10.0}
+MATERIAL = {"reflectivity": 1.0, "roughness_mm": 0.2, "diffuse_db": -10.0, "edge_db": -15.0}
 
 
 def _unit(a, b):

@@ -10,11 +10,13 @@ show, in the bag's start frame (the robot starts at the origin facing +x):
   136 mm off the centre) read a median 0.99 m to the left and 0.87 m to the right, so
   the walls are 1.13 and 1.01 m from the robot's centre; the robot drives 0.06 m right
   of the corridor's centre line;
-* the side walls have door recesses (0.9 m wide, 0.35 m deep, a door leaf at the back):
-  the side sonars' 95 % quantiles (1.56 m left, 1.31 m right) are 0.4-0.5 m beyond their
-  medians, and they never read "no echo", so there are no open doorways to far rooms;
+* the side walls have door recesses (0.9 m wide, 0.4 m deep; six on the left, three on
+  the right): the side sonars' 95 % quantiles (1.56 m left, 1.31 m right) are 0.4-0.6 m
+  beyond their medians, their upper quartiles 0.22 (left) and 0.17 m (right), and they
+  never read "no echo", so there are no open doorways to far rooms;
 * a wall closes the corridor 1.8 m beyond the place the robot turned round (the front
-  sonars read 1.4-2 m there).
+  sonars read 1.4-2 m there); behind the start it goes on 4.5 m (the bag's robot came
+  back along another corridor: on the way back nothing should be near ahead).
 
 The door recesses (jambs and leaf) are ``wood``; every other wall is of the material
 ``real-wall``, defined in the world's ``materials:`` section; its parameters are the fit of fit_corridor_real.py (edit them there, then run

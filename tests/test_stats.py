@@ -216,3 +216,14 @@ def test_set_aside_a_device_code():
     assert "set_aside" not in plain.columns and plain.loc[0, "mode_mm"] == 2465
     result = CliRunner().invoke(main, ["stats", "--help"])
     assert "--set-aside" in result.output
+
+
+def test_cli_a_header_world_not_found_is_a_warning(tmp_path):
+    log = _write(tmp_path, "m.sonarlog", _log_text([(0, 0, 0, 0, 0, 2000)], "# world: gone.yaml\n"
+                                                   "# start_pose: [0, 0, 0]\n"))
+    result = CliRunner().invoke(main, ["stats", str(log)])
+    assert result.exit_code == 0, result.output
+    assert "warning:" in result.output and "gone.yaml not found" in result.output
+    assert "incidence_deg" not in result.output
+    given = CliRunner().invoke(main, ["stats", str(log), "--world", str(tmp_path / "gone.yaml")])
+    assert given.exit_code == 1 and "gone.yaml" in given.output

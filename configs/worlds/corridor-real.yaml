@@ -2,7 +2,8 @@
 # (github:fupbot/ROSActiveExplorationCMP545, commit 1eb3aa0c; docs/real-logs/README.md),
 # as far as its readings show, in the bag's start frame: 2.2 m wide, five straight
 # stretches with bends of 10-25 deg along the robot's odometry on the way out, door
-# recesses 0.9 x 0.4 m (wood), closed 1.8 m beyond the place the robot turned round.
+# recesses 0.9 x 0.4 m (wood), closed 1.8 m beyond the place the robot turned round,
+# open 4.5 m behind the start.
 # Written by docs/real-logs/make_corridor_real.py; the material real-wall is the fit of
 # docs/real-logs/fit_corridor_real.py (per-sonar no-echo shares and range quantiles of
 # the bag's straight stretches). Drive: configs/drives/corridor-real.yaml.

@@ -9,6 +9,7 @@ import click
 
 from ..analysis import stats as st
 from ..atomic import write_atomically
+from ..errors import InputError
 from ..logs import read_log
 from .common import FiniteFloat, one_line_errors, parse_start_pose
 
@@ -65,6 +66,9 @@ def _names(paths: list[Path]) -> list[str]:
 def stats(log, log2, straight, straight_window, straight_deg, set_aside, world, start_pose, csv, png, force):
     """Per-sonar facts of LOG (and LOG2 beside it, with their difference).
 
+    --straight keeps the readings on straight stretches (by default: the heading
+    changes by less than 2 deg over the 16 readings centred on the reading).
+
     For each sonar of the header's used_sonars: its mount angle, readings, rate (Hz,
     over the whole log), the share of no-echo readings (at or beyond the header's
     max_range_mm), the echoes' range quantiles 5/25/50/75/95 % (no-echo readings left
@@ -90,8 +94,9 @@ def stats(log, log2, straight, straight_window, straight_deg, set_aside, world, 
     paths = [log] + ([log2] if log2 is not None else [])
     logs = [read_log(p) for p in paths]
     names = _names(paths)
+    worlds = [_world(sonar_log, world) for sonar_log in logs]  # before any output
     tables, incidences = {}, {}
-    for name, path, sonar_log in zip(names, paths, logs):
+    for name, path, sonar_log, the_world in zip(names, paths, logs, worlds):
         mask = st.straight_mask(sonar_log, straight_window, straight_deg) if straight else None
         tables[name] = st.sonar_stats(sonar_log, mask, set_aside=set_aside)
         kept = len(sonar_log) if mask is None else int(mask.sum())
@@ -100,7 +105,6 @@ def stats(log, log2, straight, straight_window, straight_deg, set_aside, world, 
         rule = (f"; straight stretches (heading change < {straight_deg:g} deg over {straight_window} "
                 f"readings): {kept} of {len(sonar_log)}" if straight else "")
         click.echo(f"{path}: {len(sonar_log)} readings over {span:.1f} s, robot {sonar_log.robot}{rule}")
-        the_world = st.world_for_log(sonar_log, world)
         if the_world is not None and len(sonar_log):
             placement = st.place_readings(sonar_log, the_world, start_pose)
             incidences[name] = st.incidence_stats(sonar_log, placement, mask)
@@ -131,6 +135,18 @@ def stats(log, log2, straight, straight_window, straight_deg, set_aside, world, 
         what = " (straight stretches)" if straight else ""
         save_stats_png(png, tables, incidences, " vs ".join(str(p) for p in paths) + what)
         click.echo(f"wrote {png}")
+
+
+def _world(sonar_log, world):
+    """The world to place ``sonar_log`` in: ``--world`` (its errors stop the command), else
+    the header's (one that cannot be found is a warning: the table comes without incidence)."""
+    if world is not None:
+        return st.world_for_log(sonar_log, world)
+    try:
+        return st.world_for_log(sonar_log)
+    except InputError as exc:
+        click.echo(f"warning: {exc}; no incidence table for it", err=True)
+        return None
 
 
 def _write_csv(path: Path, table) -> None:

@@ -68,3 +68,29 @@ def test_the_calibrated_materials_are_the_fitted_real_wall():
     config = load_study(CONFIGS_DIR / "study-calibrated.yaml")
     for name, material in config.materials.items():
         assert material == fitted, name
+
+
+def test_the_runner_simulates_with_the_study_materials(tmp_path):
+    from sonargrid_cli.logs import load_robot, read_log
+    from sonargrid_cli.study.config import StudyCase
+    from sonargrid_cli.study.runner import simulate_cases
+
+    drive = tmp_path / "short.yaml"
+    drive.write_text("start_pose: [1.0, 1.0, 0.0]\nsegments:\n  - {forward_mm: 400, speed_mm_s: 200}\n")
+    case = StudyCase("corridor", CONFIGS_DIR / "worlds" / "corridor.yaml", drive, 1)
+    materials = {"paint": {"diffuse_db": -10.0}, "block": {"diffuse_db": -10.0}}
+    simulate_cases([case], tmp_path / "plain", load_robot("p3dx"), 1, echo=lambda *a: None)
+    simulate_cases([case], tmp_path / "cal", load_robot("p3dx"), 1, echo=lambda *a: None, materials=materials)
+    plain_dir, cal_dir = (tmp_path / d / "corridor" / "seed-1" for d in ("plain", "cal"))
+    assert (plain_dir / "world.yaml").read_bytes() == (CONFIGS_DIR / "worlds" / "corridor.yaml").read_bytes()
+    cal_world, original = load_world(cal_dir / "world.yaml"), load_world(CONFIGS_DIR / "worlds" / "corridor.yaml")
+    for new, old in zip(cal_world.walls, original.walls):
+        if old.material in (MATERIALS["paint"], MATERIALS["block"]):
+            # a material given replaces the whole material: keys not given take the defaults
+            assert new.material == MATERIALS["paint"].__class__(diffuse_db=-10.0)
+        else:
+            assert new.material == old.material
+    plain_log, cal_log = read_log(plain_dir / "run-1.sonarlog"), read_log(cal_dir / "run-1.sonarlog")
+    assert len(plain_log) == len(cal_log)
+    # the same seed, other walls: the oblique sonars hear more with diffuse scattering
+    assert (cal_log.frame["range_mm"] < 5000).sum() > (plain_log.frame["range_mm"] < 5000).sum()

@@ -406,6 +406,7 @@ except RunWriteError as exc:
 """
 
 
+@pytest.mark.slow
 def test_a_sweep_cut_short_by_the_file_size_limit_names_the_file(tmp_path):
     import subprocess
     import sys

@@ -119,6 +119,7 @@ def test_a_nul_in_a_sweep_config_dry_run_and_a_log_header_and_a_run_config(tmp_p
 
 # --------------------------------------------------------------------------- 4: only aliases count
 
+@pytest.mark.slow
 def test_a_large_file_without_aliases_is_not_an_alias_bomb(tmp_path):
     from sonargrid_cli.yamlfile import MAX_YAML_NODES, parse_yaml
 

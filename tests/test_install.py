@@ -68,6 +68,7 @@ def test_wheel_ships_every_config_robot_world_drive_and_bundled_log(wheel):
     assert {n.split("/")[0] for n in names} == {"sonargrid_cli", "sonargrid-0.1.0.dist-info"}
 
 
+@pytest.mark.slow
 def test_wheel_ships_every_subpackage(wheel):
     """pyproject.toml lists the packages: a subpackage missing from that list is missing here."""
     names = set(zipfile.ZipFile(wheel).namelist())

@@ -401,6 +401,7 @@ def test_corrupt_run_truth_is_one_line(reported, tmp_path, content):
     assert "true map" in line
 
 
+@pytest.mark.slow
 def test_bins_beyond_the_configs_bound_are_refused_before_writing(reported, tmp_path):
     from sonargrid_cli.errors import ParameterError, SonargridError
     from sonargrid_cli.sweep.config import MAX_BINS
@@ -429,6 +430,7 @@ def _rewrite(run, frame):
     return run / "results.parquet"
 
 
+@pytest.mark.slow
 def test_results_holding_every_point_twice_are_refused(reported, tmp_path):
     run = _bare_copy(reported, tmp_path)
     frame = reported[3]
@@ -440,6 +442,7 @@ def test_results_holding_every_point_twice_are_refused(reported, tmp_path):
     assert not (tmp_path / "rep").exists()
 
 
+@pytest.mark.slow
 def test_results_without_measures_or_a_directory_are_refused(reported, tmp_path):
     run = _bare_copy(reported, tmp_path)
     frame = reported[3]
@@ -459,6 +462,7 @@ def test_results_without_measures_or_a_directory_are_refused(reported, tmp_path)
     ("vsdns", np.inf, "is inf"), ("map_score", -np.inf, "is -inf"),
     ("known_cells", np.nan, "has no value, though the point did not fail"),
 ])
+@pytest.mark.slow
 def test_an_impossible_measure_value_names_its_column_and_point(reported, tmp_path, column, value, word):
     run = _bare_copy(reported, tmp_path)
     frame = reported[3].copy()
@@ -468,6 +472,7 @@ def test_an_impossible_measure_value_names_its_column_and_point(reported, tmp_pa
     _report_error(run, tmp_path, path, f"column {column!r}, point {int(frame['point'].iloc[7])}", word)
 
 
+@pytest.mark.slow
 def test_all_nan_measures_are_named_in_a_warning(reported, tmp_path):
     run = _bare_copy(reported, tmp_path)
     frame = reported[3].copy()
@@ -484,6 +489,7 @@ def test_all_nan_measures_are_named_in_a_warning(reported, tmp_path):
     assert "derivative_best" in summary and summary["derivative_best"] is None
 
 
+@pytest.mark.slow
 def test_a_truth_of_another_shape_than_the_grid_is_refused(reported, tmp_path):
     import yaml
 
@@ -493,6 +499,7 @@ def test_a_truth_of_another_shape_than_the_grid_is_refused(reported, tmp_path):
     _report_error(run, tmp_path, run / "truth.npy", f"a {ny + 1} x {nx} true map", f"is {ny} x {nx} cells")
 
 
+@pytest.mark.slow
 def test_a_finished_run_without_its_config_says_config_yaml_is_missing(reported, tmp_path):
     run = _bare_copy(reported, tmp_path)
     (run / "config.yaml").unlink()

@@ -52,6 +52,7 @@ def _direct(d, fusion, params):
     return rule.posterior(), build_map(table, model).posterior()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fusion", list(FUSIONS))
 def test_report_maps_are_the_rules_maps(tmp_path, fusion):
     cfg = load_config(_config(tmp_path, fusion))
@@ -96,6 +97,7 @@ def test_cache_keys_on_the_rule(tmp_path):
     assert source.rebuilt == 2
 
 
+@pytest.mark.slow
 def test_mixed_sweep_each_row_its_own_model_and_rule(tmp_path):
     """A sweep of several model x rule runs: each row's map is built by its own model and rule,
     and the report (with its Peers section) is written."""

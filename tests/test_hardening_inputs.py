@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from sonargrid_cli.errors import InputError, ParameterError, SonargridError
+from sonargrid_cli.errors import InputError, ParameterError
 from sonargrid_cli.logs import write_log
 from sonargrid_cli.models import make_model
 from sonargrid_cli.models.registry import MAX_LENGTH_CELLS

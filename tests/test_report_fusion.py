@@ -1,7 +1,6 @@
 """The report's maps of a Dempster-Shafer or HIMM sweep are that rule's maps, not Bayes'."""
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from sonargrid_cli.fusion.dempster import build_ds_map

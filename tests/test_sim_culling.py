@@ -8,7 +8,8 @@ import numpy as np
 
 from sonargrid_cli.resources import CONFIGS_DIR
 from sonargrid_cli.sim import sonar
-from sonargrid_cli.sim.sonar import SonarParams, build_scene, fire_batch, near_scene
+from sonargrid_cli.sim.sonar import build_scene, fire_batch, near_scene
+from sonargrid_cli.sim.sonar_params import SonarParams
 from sonargrid_cli.sim.world import load_world
 
 

@@ -163,7 +163,7 @@ def _check_results(path: Path, frame: pd.DataFrame) -> None:
         text = frame[column].notna().to_numpy() & np.isnan(values)
         infinite = np.isinf(values)
         missing = ok & np.isnan(values) if measures[column] == "int64" else np.zeros(len(frame), bool)
-        for bad, why in ((text, "is not a number"), (infinite, f"is {{v:g}} (a sweep writes only finite "
+        for bad, why in ((text, "is not a number"), (infinite, "is {v:g} (a sweep writes only finite "
                                                                 "values)"),
                          (missing, "has no value, though the point did not fail")):
             if bad.any():

@@ -39,7 +39,8 @@ def build_robot(world: str | Path | None, robot: str | Path = "amigo-sh",
                 rng: np.random.Generator | None = None) -> VirtualAmigo:
     """A :class:`VirtualAmigo` in ``world`` (None: an empty world) at ``start_pose`` (m, m, deg)."""
     from ..logs.robots import load_robot
-    from ..sim.sonar import SonarParams, build_scene, params_with
+    from ..sim.sonar import build_scene
+    from ..sim.sonar_params import SonarParams, params_with
     from ..sim.world import load_world
 
     profile = load_robot(robot)

@@ -12,7 +12,8 @@ from .drive import Drive, VelocityCommand, drive_from_dict, load_drive
 from .experiment import COLUMNS, simulate_run, true_map
 from .motion import Calibration, OdometryNoise, draw_calibration, simulate_motion
 from .path import advance, sample_path
-from .sonar import Scene, SonarParams, build_scene, fire, fire_batch, params_with
+from .sonar import Scene, build_scene, fire, fire_batch
+from .sonar_params import SonarParams, params_with
 from .world import (MATERIALS, Material, Wall, World, load_world, rasterize, transform_world, wedges,
                     world_from_dict)
 

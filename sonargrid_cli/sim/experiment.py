@@ -15,7 +15,8 @@ from ..logs.sonarlog import new_header
 from .clearance import check_clearance
 from .drive import Drive, load_drive
 from .motion import OdometryNoise, draw_calibration, simulate_motion
-from .sonar import SonarParams, build_scene, fire_batch, params_with
+from .sonar import build_scene, fire_batch
+from .sonar_params import SonarParams, params_with
 from .world import World, load_world, rasterize, transform_world
 
 COLUMNS = ["t_s", "x_mm", "y_mm", "th_deg", "sonar", "range_mm",

@@ -9,7 +9,7 @@ A world file is YAML::
     walls:
       - {from: [0, 0], to: [6, 0], material: brick}
       - {points: [[0, 0], [0, 4.5], [1.5, 4.5]]}      # a polyline, default material (paint)
-    sonar: {m0_db: 40}              # optional overrides of sim.sonar.SonarParams
+    sonar: {m0_db: 40}              # optional overrides of sim.sonar_params.SonarParams
 
 Material keys and defaults (sonar-physics.md section 4): ``reflectivity`` R (1.0 hard),
 ``roughness_mm`` h rms (0.2 painted), ``diffuse_db`` S_d (null: no diffuse scattering),
@@ -28,6 +28,7 @@ import numpy as np
 from ..geometry.grid import MAX_COORDINATE_M
 from ..geometry.se2 import in_frame
 from ..yamlfile import YamlDocument, load_yaml
+from .sonar_params import params_with
 
 CORNER_TOLERANCE_DEG = 10.0  # a wedge of 90 +- this is a retro-reflecting corner
 STRAIGHT_TOLERANCE_DEG = 10.0  # a wedge of 180 +- this is a straight joint: no vertex
@@ -209,8 +210,6 @@ def world_from_dict(doc, path: str | Path | None = None) -> World:
     overrides = data.get("sonar", {}) or {}
     if not isinstance(overrides, dict):
         raise doc.error(("sonar",), "expected a mapping of sonar parameters")
-    from .sonar import params_with  # sonar builds on this module: import when used
-
     params_with(overrides, error=lambda k, reason: doc.error(("sonar",) + ((k,) if k else ()), reason))
     drive = data.get("drive")
     if drive is not None and (not isinstance(drive, str) or not drive.strip()):

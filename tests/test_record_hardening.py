@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from sonargrid_cli import arcos
 from sonargrid_cli.arcos import PacketReceiver
-from sonargrid_cli.geometry.se2 import compose
+from sonargrid_cli.se2 import compose
 from sonargrid_cli.logs import read_log
 from sonargrid_cli.record import LogDecoder
 from sonargrid_cli.record.decoder import odometry_restarted

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from sonargrid_cli.geometry.se2 import check_pose
+from sonargrid_cli.se2 import check_pose
 
 from .conftest import one_line_error, run_cli
 
@@ -32,7 +32,7 @@ def test_simulate_refuses_a_drive_with_a_nan_start_pose(tmp_path):
 def test_in_frame_and_out_of_frame_are_inverse_and_match_by_hand():
     import numpy as np
 
-    from sonargrid_cli.geometry.se2 import in_frame, out_of_frame, wrap_deg_array
+    from sonargrid_cli.se2 import in_frame, out_of_frame, wrap_deg_array
 
     origin = (1.0, 2.0, math.pi / 2)  # at (1, 2), facing +y
     assert np.allclose(in_frame(origin, 1.0, 3.0), (1.0, 0.0))  # 1 m ahead of it

@@ -189,7 +189,7 @@ def place_readings(log: SonarLog, world, start_pose=None) -> Placement:
     odometry, in the log's start frame, placed in the world by ``start_pose`` (default:
     the header's ``start_pose``).
     """
-    from ..geometry.se2 import out_of_frame
+    from ..se2 import out_of_frame
     from ..sim.sonar import build_scene
 
     if start_pose is None:

@@ -24,7 +24,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
-from ..geometry.se2 import wrap_deg
+from ..se2 import wrap_deg
 from .errors import ParameterError
 
 __all__ = [

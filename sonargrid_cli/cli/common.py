@@ -10,7 +10,7 @@ import click
 
 from ..atomic import naming_output, write_error_reason  # noqa: F401 (naming_output: for the commands)
 from ..errors import SonargridError
-from ..geometry.se2 import check_pose
+from ..se2 import check_pose
 
 
 def one_line(message: str) -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..geometry.se2 import in_frame, wrap_deg_array
+from ..se2 import in_frame, wrap_deg_array
 from ..logs import COLUMNS
 
 POSE_LOOKUPS = ("interpolate", "previous", "nearest")

@@ -20,6 +20,7 @@ import pandas as pd
 import yaml
 
 from ..errors import InputError
+from ..se2 import check_pose
 from ..yamlfile import check_printable, parse_yaml
 
 FORMAT_VERSION = 1
@@ -161,8 +162,6 @@ def _parse_header(lines: list[str], path: Path | None) -> dict:
         raise InputError(path, f"header 'max_range_mm' must be a positive number (got {_shown(max_range)})",
                          doc.line(("max_range_mm",)))
     if "start_pose" in header:
-        from ..geometry.se2 import check_pose  # here: the geometry package imports this module
-
         try:
             check_pose(header["start_pose"])
         except ValueError as exc:

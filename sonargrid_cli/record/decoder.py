@@ -28,7 +28,7 @@ from .. import arcos
 from ..arcos import (HEADING_UNIT_CHOICES, OdometryIntegrator, PacketReceiver, Sip, angle_conv_for,
                      unwrap_heading_delta, unwrap_xy_delta)
 from ..errors import SonargridError
-from ..geometry.se2 import compose
+from ..se2 import compose
 from ..logs.robots import RobotProfile, load_robot
 
 __all__ = ["GAP_S", "ORIGIN_TOL_MM", "ORIGIN_TOL_DEG", "JUMP_MM", "JUMP_DEG", "Received", "FrameJoin",

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..geometry.se2 import check_pose
+from ..se2 import check_pose
 from .faults import FaultInjector, FaultSpec, parse_faults
 from .kinematics import Kinematics, MotionLimits
 from .server import OPEN, WAITING, Outgoing, SentReading, VirtualAmigo

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..geometry.se2 import in_frame, out_of_frame, wrap_deg
+from ..se2 import in_frame, out_of_frame, wrap_deg
 
 __all__ = ["MotionLimits", "Kinematics"]
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..geometry.grid import MAX_COORDINATE_M
-from ..geometry.se2 import check_pose
+from ..se2 import check_pose
 from ..yamlfile import YamlDocument, load_yaml
 from .path import advance
 

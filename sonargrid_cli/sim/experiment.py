@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..geometry import Grid
-from ..geometry.se2 import out_of_frame, wrap_deg_array
+from ..se2 import out_of_frame, wrap_deg_array
 from ..logs.robots import RobotProfile, load_robot
 from ..logs.sonarlog import new_header
 from .clearance import check_clearance

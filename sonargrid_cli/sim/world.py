@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..geometry.grid import MAX_COORDINATE_M
-from ..geometry.se2 import in_frame
+from ..se2 import in_frame
 from ..yamlfile import YamlDocument, load_yaml
 from .sonar_params import params_with
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..geometry import Grid
-from ..geometry.se2 import check_pose
+from ..se2 import check_pose
 from ..yamlfile import load_yaml
 
 

@@ -6,9 +6,9 @@ import time
 
 from sonargrid_cli.logs import load_robot
 from sonargrid_cli.resources import CONFIGS_DIR
-from sonargrid_cli.sim.drive import load_drive
+from sonargrid_cli.formats.drive import load_drive
 from sonargrid_cli.sim.experiment import simulate_run
-from sonargrid_cli.sim.world import load_world
+from sonargrid_cli.formats.world import load_world
 
 
 def main() -> None:

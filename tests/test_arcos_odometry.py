@@ -172,10 +172,10 @@ def test_pose_is_relative_to_the_first_sip_heading():
 # headings are true (2 pi / 4096) unless read as ARIA does (its parameter files' 0.00153)
 @pytest.mark.parametrize("name, factor", [("amigo", 0.5083), ("amigo-sh", 1.0), ("p3dx", 0.485)])
 def test_profile_factors_follow_arias_parameter_files(name, factor):
-    odo = OdometryIntegrator.for_robot(name)
+    odo = OdometryIntegrator.for_robot(load_robot(name))
     assert odo.dist_conv == factor
     assert odo.angle_conv == 2 * math.pi / 4096
-    assert OdometryIntegrator.for_robot(name, "aria").angle_conv == 0.00153
+    assert OdometryIntegrator.for_robot(load_robot(name), "aria").angle_conv == 0.00153
     odo.update(0, 0, 0)
     pose = odo.update(1000, -200 & 0x7FFF, 0)
     assert pose.x_mm == pytest.approx(1000 * factor)
@@ -242,16 +242,16 @@ def _profile(tmp_path, extra: str) -> Path:
 
 def test_a_profiles_angle_factor_is_how_aria_reads_and_true_headings_ignore_it(tmp_path):
     path = _profile(tmp_path, "angle_conv_factor: 0.002\n")
-    odo = OdometryIntegrator.for_robot(path, "aria")
+    odo = OdometryIntegrator.for_robot(load_robot(path), "aria")
     odo.update(0, 0, 0)
     assert odo.update(0, 0, 500).th_deg == pytest.approx(math.degrees(1.0))  # 500 x 0.002 rad
-    odo = OdometryIntegrator.for_robot(path)
+    odo = OdometryIntegrator.for_robot(load_robot(path))
     odo.update(0, 0, 0)
     assert odo.update(0, 0, 512).th_deg == pytest.approx(45.0)  # an eighth of 4096 units
 
 
 def test_a_profile_without_a_factor_gets_arias_built_in_default(tmp_path):
-    assert OdometryIntegrator.for_robot(_profile(tmp_path, ""), "aria").angle_conv == 0.001534
+    assert OdometryIntegrator.for_robot(load_robot(_profile(tmp_path, "")), "aria").angle_conv == 0.001534
 
 
 @pytest.mark.parametrize("extra, words", [
@@ -265,5 +265,5 @@ def test_a_bad_angle_factor_is_one_error_naming_the_file(tmp_path, extra, words)
     if "conversions" in extra:
         path.write_text("name: bot\nsonars: [[0, 0, 0]]\n" + extra)
     with pytest.raises(InputError, match=words) as info:
-        OdometryIntegrator.for_robot(path)
+        OdometryIntegrator.for_robot(load_robot(path))
     assert "bot.yaml" in str(info.value)

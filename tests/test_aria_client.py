@@ -21,6 +21,7 @@ import time
 import pytest
 
 from sonargrid_cli import arcos
+from sonargrid_cli.logs.robots import load_robot
 from sonargrid_cli.arcos import OdometryIntegrator, PacketReceiver
 from sonargrid_cli.logs import read_log
 
@@ -88,7 +89,7 @@ class AriaStyleClient:
             replies = [p for p in self.read(1.0) if p.id == n]
             assert replies, f"no reply to SYNC{n}"
         self.subclass = arcos.decode_sync2_reply(replies[0]).subclass
-        self.odometry = OdometryIntegrator.for_robot(self.subclass)  # ARIA loads params/<subclass>.p
+        self.odometry = OdometryIntegrator.for_robot(load_robot(self.subclass))  # ARIA loads params/<subclass>.p
         self.send(arcos.encode_command(arcos.Command.OPEN, 1))
         self.send(arcos.config(1))
         self.read(0.2)

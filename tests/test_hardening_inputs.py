@@ -80,8 +80,8 @@ def test_the_longest_length_is_accepted_and_its_table_fits():
 def _loaders():
     from sonargrid_cli.imports.table_spec import load_table_spec
     from sonargrid_cli.logs.robots import load_robot
-    from sonargrid_cli.sim.drive import load_drive
-    from sonargrid_cli.sim.world import load_world
+    from sonargrid_cli.formats.drive import load_drive
+    from sonargrid_cli.formats.world import load_world
     from sonargrid_cli.study.config import load_study
     from sonargrid_cli.sweep.config import load_config
 
@@ -134,7 +134,7 @@ def test_a_large_file_without_aliases_is_not_an_alias_bomb(tmp_path):
 # --------------------------------------------------------------------------- 16: 1e6 is a number
 
 def test_exponents_without_a_dot_are_numbers_in_every_yaml_file(tmp_path):
-    from sonargrid_cli.sim.drive import load_drive
+    from sonargrid_cli.formats.drive import load_drive
     from sonargrid_cli.yamlfile import parse_yaml
 
     assert parse_yaml("a: 4e0\nb: 1e6\nc: -2E-3\nd: 1e\n").data == {"a": 4.0, "b": 1e6, "c": -2e-3, "d": "1e"}
@@ -143,7 +143,7 @@ def test_exponents_without_a_dot_are_numbers_in_every_yaml_file(tmp_path):
           - {forward_mm: 1e3, speed_mm_s: 2e2}
         """)
     assert load_drive(drive).duration_s == pytest.approx(5.0)
-    from sonargrid_cli.sim.world import load_world
+    from sonargrid_cli.formats.world import load_world
 
     world = write(tmp_path, "w.yaml", """
         walls:
@@ -164,7 +164,7 @@ def test_exponents_without_a_dot_are_numbers_in_every_yaml_file(tmp_path):
     ("[{pause_s: 1000}, {pause_s: 1000}]\nrepeat: 2", ["segments[1]:", "(repeat 2 of 2)", "3600 s"]),
 ])
 def test_a_drive_beyond_the_longest_is_refused_naming_its_segment(tmp_path, segments, words):
-    from sonargrid_cli.sim.drive import load_drive
+    from sonargrid_cli.formats.drive import load_drive
 
     path = tmp_path / "d.yaml"
     path.write_text(f"name: d\nsegments: {segments}\n")
@@ -175,7 +175,7 @@ def test_a_drive_beyond_the_longest_is_refused_naming_its_segment(tmp_path, segm
 
 
 def test_a_drive_repeated_a_billion_times_is_refused_before_the_work(tmp_path):
-    from sonargrid_cli.sim.drive import load_drive
+    from sonargrid_cli.formats.drive import load_drive
 
     path = tmp_path / "d.yaml"
     path.write_text("repeat: 1000000000\nsegments: [{pause_s: 1.0e-9}]\n")
@@ -190,7 +190,7 @@ def test_a_drive_repeated_a_billion_times_is_refused_before_the_work(tmp_path):
     ("[{points: [[0, 0], [0, -20000]]}]", ["walls[0].points[1][1]: -20000 m is beyond"]),
 ])
 def test_a_world_point_beyond_the_largest_world_is_refused_naming_its_key(tmp_path, walls, words):
-    from sonargrid_cli.sim.world import load_world
+    from sonargrid_cli.formats.world import load_world
 
     path = tmp_path / "w.yaml"
     path.write_text(f"name: w\nwalls: {walls}\n")
@@ -208,7 +208,7 @@ def test_simulate_names_the_wall_point_not_the_grid(tmp_path):
 
 @pytest.mark.parametrize("material", ["{reflectivity: 2}", "{reflectivity: 1.01}", "{reflectivity: 0}"])
 def test_a_reflectivity_outside_its_physical_range_is_refused(tmp_path, material):
-    from sonargrid_cli.sim.world import load_world
+    from sonargrid_cli.formats.world import load_world
 
     path = tmp_path / "w.yaml"
     path.write_text(f"materials:\n  odd: {material}\nwalls: [{{from: [0, 0], to: [1, 0], material: odd}}]\n")
@@ -307,7 +307,7 @@ def test_only_the_sweep_command_notes_an_early_sigterm():
 
 
 def test_motion_refuses_commands_beyond_the_longest_drive_before_the_work():
-    from sonargrid_cli.sim.drive import VelocityCommand
+    from sonargrid_cli.formats.drive import VelocityCommand
     from sonargrid_cli.sim.motion import Calibration, OdometryNoise, simulate_motion
 
     commands = [VelocityCommand(0.0, 30.0, 1.0e12 / 30.0)]  # as the drive file {turn_deg: 1e12, rate_deg_s: 30}

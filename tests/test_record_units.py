@@ -17,7 +17,7 @@ from sonargrid_cli.record import Handshake, LogDecoder, PortError, ScriptedDrive
 from sonargrid_cli.record.decoder import ProtocolError, profile_for_subclass
 from sonargrid_cli.record.replay import RawWriter, log_header
 from sonargrid_cli.robot import PtyEndpoint
-from sonargrid_cli.sim.drive import drive_from_dict
+from sonargrid_cli.formats.drive import drive_from_dict
 
 from .conftest import one_line_error
 

@@ -309,8 +309,8 @@ def test_sip_heading_decodes_to_the_robots_true_odometry_whatever_the_profile(na
     # after a 150 degree turn; ARIA's 0.00153 reads it 0.26 % low (0.39 deg at 150)
     robot, _ = opened(VirtualAmigo(load_robot(name)))
     got = drive(robot, arcos.enable(1) + arcos.setrv(60) + arcos.rvel(30), 0.1, 5.1)
-    odo = arcos.OdometryIntegrator.for_robot(name)
-    aria = arcos.OdometryIntegrator.for_robot(name, "aria")
+    odo = arcos.OdometryIntegrator.for_robot(load_robot(name))
+    aria = arcos.OdometryIntegrator.for_robot(load_robot(name), "aria")
     for _, s, exact in got:
         odo.update_sip(s)
         aria.update_sip(s)

@@ -5,9 +5,9 @@ import pytest
 from sonargrid_cli.errors import InputError
 from sonargrid_cli.resources import CONFIGS_DIR
 from sonargrid_cli.sim.clearance import check_clearance, first_contact
-from sonargrid_cli.sim.drive import drive_from_dict, load_drive
+from sonargrid_cli.formats.drive import drive_from_dict, load_drive
 from sonargrid_cli.sim.experiment import simulate_run
-from sonargrid_cli.sim.world import load_world, world_from_dict
+from sonargrid_cli.formats.world import load_world, world_from_dict
 
 from .conftest import one_line_error, run_cli
 

@@ -9,8 +9,8 @@ import numpy as np
 from sonargrid_cli.resources import CONFIGS_DIR
 from sonargrid_cli.sim import sonar
 from sonargrid_cli.sim.sonar import build_scene, fire_batch, near_scene
-from sonargrid_cli.sim.sonar_params import SonarParams
-from sonargrid_cli.sim.world import load_world
+from sonargrid_cli.formats.sonar_params import SonarParams
+from sonargrid_cli.formats.world import load_world
 
 
 def firings(n, x, y, seed=3):

@@ -10,9 +10,9 @@ from click.testing import CliRunner
 from sonargrid_cli.cli.simulate_cmd import simulate
 from sonargrid_cli.logs import read_log
 from sonargrid_cli.resources import CONFIGS_DIR
-from sonargrid_cli.sim.drive import drive_from_dict
+from sonargrid_cli.formats.drive import drive_from_dict
 from sonargrid_cli.sim.experiment import COLUMNS, simulate_run, true_map
-from sonargrid_cli.sim.world import load_world, world_from_dict
+from sonargrid_cli.formats.world import load_world, world_from_dict
 
 ROOM = CONFIGS_DIR / "worlds" / "paper-room.yaml"
 UTURN = CONFIGS_DIR / "drives" / "uturn.yaml"

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from sonargrid_cli.errors import InputError
-from sonargrid_cli.sim.drive import VelocityCommand, drive_from_dict
+from sonargrid_cli.formats.drive import VelocityCommand, drive_from_dict
 from sonargrid_cli.sim.motion import Calibration, OdometryNoise, simulate_motion
-from sonargrid_cli.sim.path import advance, sample_path
+from sonargrid_cli.formats.path import advance, sample_path
 
 EXACT = OdometryNoise(scale_sigma=0, base_sigma=0, slip_m_per_sqrt_m=0, tracking_sigma_mm_s=0)
 

@@ -7,7 +7,7 @@ import pytest
 
 from sonargrid_cli.errors import InputError
 from sonargrid_cli.resources import CONFIGS_DIR
-from sonargrid_cli.sim.drive import VelocityCommand, drive_from_dict, load_drive
+from sonargrid_cli.formats.drive import VelocityCommand, drive_from_dict, load_drive
 from sonargrid_cli.sim.experiment import simulate_run
 from sonargrid_cli.sim.motion import Calibration, OdometryNoise, draw_calibration, simulate_motion
 

@@ -15,8 +15,8 @@ from sonargrid_cli.logs.robots import load_robot
 from sonargrid_cli.resources import CONFIGS_DIR
 from sonargrid_cli.sim.beam import beam_table
 from sonargrid_cli.sim.sonar import build_scene, fire, fire_batch
-from sonargrid_cli.sim.sonar_params import SonarParams
-from sonargrid_cli.sim.world import load_world, world_from_dict
+from sonargrid_cli.formats.sonar_params import SonarParams
+from sonargrid_cli.formats.world import load_world, world_from_dict
 
 CLEAN = SonarParams(p_outlier=0.0)  # outliers are tested on their own
 SMOOTH = {"roughness_mm": 0.2}

@@ -7,7 +7,7 @@ import pytest
 
 from sonargrid_cli.errors import InputError
 from sonargrid_cli.resources import CONFIGS_DIR
-from sonargrid_cli.sim.world import Material, load_world, rasterize, transform_world, wedges, world_from_dict
+from sonargrid_cli.formats.world import Material, load_world, rasterize, transform_world, wedges, world_from_dict
 
 
 def write(tmp_path, text):
@@ -148,7 +148,7 @@ def test_unknown_material_lists_the_defined_ones(tmp_path):
 
 
 def test_standard_materials_are_the_spec_defaults_and_a_file_may_redefine_one(tmp_path):
-    from sonargrid_cli.sim.world import MATERIALS
+    from sonargrid_cli.formats.world import MATERIALS
 
     assert MATERIALS["paint"] == Material()  # R 1, h 0.2 mm, no diffuse (section 4)
     assert (MATERIALS["brick"].roughness_mm, MATERIALS["brick"].diffuse_db) == (3.0, -20.0)

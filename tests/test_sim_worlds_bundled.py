@@ -8,9 +8,9 @@ import pytest
 from sonargrid_cli.logs.robots import load_robot
 from sonargrid_cli.resources import CONFIGS_DIR
 from sonargrid_cli.sim.clearance import wall_distances, check_clearance, first_contact
-from sonargrid_cli.sim.drive import load_drive
-from sonargrid_cli.sim.path import sample_path
-from sonargrid_cli.sim.world import load_world
+from sonargrid_cli.formats.drive import load_drive
+from sonargrid_cli.formats.path import sample_path
+from sonargrid_cli.formats.world import load_world
 
 WORLDS = sorted((CONFIGS_DIR / "worlds").glob("*.yaml"))
 PAIRED = [p for p in WORLDS if load_world(p).default_drive is not None]

@@ -99,7 +99,7 @@ walls:
 def test_incidence_against_a_wall(tmp_path):
     world_path = tmp_path / "wall.yaml"
     world_path.write_text(WORLD)
-    from sonargrid_cli.sim.world import load_world
+    from sonargrid_cli.formats.world import load_world
 
     # sonar 0 looks straight at the wall x = 2 (incidence 0, 2 m), sonar 1 at 30 deg (2 / cos 30)
     rows = [(0, 0, 0, 0, 0, 2000), (0.5, 0, 0, 0, 1, 5000), (1, 0, 0, 0, 0, 2000), (1.5, 0, 0, 0, 1, 2310)]

@@ -6,7 +6,7 @@ import pytest
 
 from sonargrid_cli.errors import InputError
 from sonargrid_cli.resources import CONFIGS_DIR
-from sonargrid_cli.sim.world import MATERIALS, load_world, world_from_dict
+from sonargrid_cli.formats.world import MATERIALS, load_world, world_from_dict
 from sonargrid_cli.study import load_study
 from sonargrid_cli.study.runner import _digest, _write_world, world_data
 

@@ -261,7 +261,7 @@ def test_truth_from_a_world_is_placed_by_the_start_pose(tmp_path):
     """The room in the robot's start frame, written in world coordinates from a start pose
     (2 m, 1 m, 30 deg), must come back in the log's frame exactly where it is."""
     from sonargrid_cli.geometry import Grid
-    from sonargrid_cli.sim.world import load_world, rasterize
+    from sonargrid_cli.formats.world import load_world, rasterize
     from sonargrid_cli.sweep.truth import truth_on_grid
 
     corners = [(-1.0, -1.5), (3.0, -1.5), (3.0, 1.5), (-1.0, 1.5), (-1.0, -1.5)]

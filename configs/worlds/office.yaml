@@ -6,7 +6,7 @@
 #
 # Pairing: `drive:` names this world's default drive (relative to this file); the
 # drive's start_pose and waypoints are in this world's frame. Materials are the
-# simulator's (sonargrid_cli.sim.world.MATERIALS): paint, brick, block, metal, glass,
+# simulator's (sonargrid_cli.formats.world.MATERIALS): paint, brick, block, metal, glass,
 # wood, curtain.
 name: office
 drive: ../drives/office.yaml

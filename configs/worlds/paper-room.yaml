@@ -3,7 +3,7 @@
 # is in the drive file (configs/drives/uturn.yaml); logs are in the robot's start frame.
 #
 # Pairing: `drive:` names this world's default drive (relative to this file). Named
-# materials beyond the simulator's own (sonargrid_cli.sim.world.MATERIALS: paint,
+# materials beyond the simulator's own (sonargrid_cli.formats.world.MATERIALS: paint,
 # brick, block, metal, glass, wood, curtain) may be defined under `materials:`; the
 # four below repeat the simulator's values.
 name: paper-room

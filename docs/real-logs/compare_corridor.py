@@ -18,9 +18,9 @@ import pandas as pd
 from sonargrid_cli.analysis import stats as st
 from sonargrid_cli.logs import load_robot
 from sonargrid_cli.logs.sonarlog import SonarLog
-from sonargrid_cli.sim.drive import load_drive
+from sonargrid_cli.formats.drive import load_drive
 from sonargrid_cli.sim.experiment import simulate_run
-from sonargrid_cli.sim.world import world_from_dict
+from sonargrid_cli.formats.world import world_from_dict
 from sonargrid_cli.study import load_study
 from sonargrid_cli.study.runner import world_data
 

@@ -30,9 +30,9 @@ import yaml
 from sonargrid_cli.analysis import stats as st
 from sonargrid_cli.logs import load_robot
 from sonargrid_cli.logs.sonarlog import SonarLog
-from sonargrid_cli.sim.drive import load_drive
+from sonargrid_cli.formats.drive import load_drive
 from sonargrid_cli.sim.experiment import simulate_run
-from sonargrid_cli.sim.world import world_from_dict
+from sonargrid_cli.formats.world import world_from_dict
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]

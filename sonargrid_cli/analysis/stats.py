@@ -158,11 +158,11 @@ class Placement:
 
 
 def world_for_log(log: SonarLog, world: str | Path | None = None):
-    """The :class:`~sonargrid_cli.sim.world.World` of ``world`` (a path or bundled name),
+    """The :class:`~sonargrid_cli.formats.world.World` of ``world`` (a path or bundled name),
     else of the log header's ``world`` (relative to the log's folder, then its
     ``world_source``); None when neither names one."""
     from ..resources import find_config
-    from ..sim.world import load_world
+    from ..formats.world import load_world
 
     if world is not None:
         return load_world(find_config(world, "world"))

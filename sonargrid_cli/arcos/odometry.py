@@ -167,16 +167,13 @@ class OdometryIntegrator:
 
         Parameters
         ----------
-        robot : RobotProfile or str
-            A profile from :func:`sonargrid_cli.logs.robots.load_robot`, or a
-            name/path it accepts.
+        robot : RobotProfile
+            A profile from :func:`sonargrid_cli.logs.robots.load_robot` (anything with its
+            ``conversion(name)`` and ``angle_conv_factor``): ``arcos`` reads bytes, the
+            caller reads the profile's file.
         heading_units : {'true', 'aria'}, optional
             See :func:`angle_conv_for`: true headings (default) or as ARIA reads them.
         """
-        if isinstance(robot, str) or hasattr(robot, "__fspath__"):
-            from ..logs.robots import load_robot
-
-            robot = load_robot(robot)
         return cls(robot.conversion("distance"), angle_conv_for(heading_units, robot))
 
     def reset(self) -> None:

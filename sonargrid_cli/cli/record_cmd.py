@@ -88,7 +88,7 @@ def record(port, baud, out, duration, drive, raw, replay_path, append, force, st
     drive_obj = None
     if drive is not None:
         from ..resources import find_config
-        from ..sim.drive import load_drive
+        from ..formats.drive import load_drive
 
         drive_obj = load_drive(find_config(drive, "drive"))
     status = StatusLine(sys.stderr)

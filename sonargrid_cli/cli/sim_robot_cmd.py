@@ -69,7 +69,7 @@ def sim_robot(world, robot, use_pty, tcp, start, faults, seed, truth, command_lo
         random_streams,
         serve,
     )
-    from ..sim.drive import load_drive
+    from ..formats.drive import load_drive
 
     if use_pty == (tcp is not None):
         raise click.UsageError("give exactly one of --pty or --tcp HOST:PORT")

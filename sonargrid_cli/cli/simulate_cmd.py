@@ -16,9 +16,9 @@ from ..geometry import Grid
 from ..logs import load_robot, write_log
 from ..resources import CONFIGS_DIR, find_config
 from ..sim.clearance import check_clearance
-from ..sim.drive import load_drive
+from ..formats.drive import load_drive
 from ..sim.experiment import simulate_run, true_map
-from ..sim.world import load_world
+from ..formats.world import load_world
 from .common import FiniteFloat, make_dir, naming_output, one_line_errors
 
 DEFAULT_WORLD = CONFIGS_DIR / "worlds" / "paper-room.yaml"

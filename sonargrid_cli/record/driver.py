@@ -1,6 +1,6 @@
 """A scripted drive for ``record --drive``: VEL/RVEL on schedule, a safety stop on contact.
 
-The drive file is the one ``simulate`` uses (:mod:`sonargrid_cli.sim.drive`); each
+The drive file is the one ``simulate`` uses (:mod:`sonargrid_cli.formats.drive`); each
 segment becomes one VEL and one RVEL command, held for its duration. The schedule
 runs on the session clock from the moment the motors report enabled. A bumper or
 a stall in any SIP stops the robot at once (STOP) and ends the drive; the recording
@@ -12,13 +12,13 @@ from __future__ import annotations
 import itertools
 
 from .. import arcos
-from ..sim.drive import Drive
+from ..formats.drive import Drive
 
 __all__ = ["ScriptedDriver"]
 
 
 class ScriptedDriver:
-    """Turn a :class:`~sonargrid_cli.sim.drive.Drive` into timed commands.
+    """Turn a :class:`~sonargrid_cli.formats.drive.Drive` into timed commands.
 
     Parameters
     ----------

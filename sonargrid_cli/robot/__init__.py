@@ -40,8 +40,8 @@ def build_robot(world: str | Path | None, robot: str | Path = "amigo-sh",
     """A :class:`VirtualAmigo` in ``world`` (None: an empty world) at ``start_pose`` (m, m, deg)."""
     from ..logs.robots import load_robot
     from ..sim.sonar import build_scene
-    from ..sim.sonar_params import SonarParams, params_with
-    from ..sim.world import load_world
+    from ..formats.sonar_params import SonarParams, params_with
+    from ..formats.world import load_world
 
     profile = load_robot(robot)
     base = SonarParams(r_max_m=profile.max_range_mm / 1000)

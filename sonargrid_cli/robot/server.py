@@ -99,7 +99,7 @@ class VirtualAmigo:
         What the sonar sees (None: every reading is max range).
     start_pose : (x_m, y_m, th_deg)
         True pose in the world at power-on.
-    sonar_params : sim.sonar_params.SonarParams
+    sonar_params : formats.sonar_params.SonarParams
     rng : numpy.random.Generator
         The sonar's noise stream.
     walls : (W, 4) array, optional
@@ -120,7 +120,7 @@ class VirtualAmigo:
     def __init__(self, robot: RobotProfile, scene=None, start_pose=(0.0, 0.0, 0.0), sonar_params=None,
                  rng: np.random.Generator | None = None, walls=None, name: str = "sonargrid",
                  robot_class: str = "Pioneer", limits: MotionLimits = MotionLimits()):
-        from ..sim.sonar_params import SonarParams
+        from ..formats.sonar_params import SonarParams
 
         self.robot = robot
         self.scene = scene

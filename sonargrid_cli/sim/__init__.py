@@ -8,13 +8,13 @@ puts them together into one logged run.
 """
 
 from .clearance import Contact, check_clearance, first_contact
-from .drive import Drive, VelocityCommand, drive_from_dict, load_drive
+from ..formats.drive import Drive, VelocityCommand, drive_from_dict, load_drive
 from .experiment import COLUMNS, simulate_run, true_map
 from .motion import Calibration, OdometryNoise, draw_calibration, simulate_motion
-from .path import advance, sample_path
+from ..formats.path import advance, sample_path
 from .sonar import Scene, build_scene, fire, fire_batch
-from .sonar_params import SonarParams, params_with
-from .world import (MATERIALS, Material, Wall, World, load_world, rasterize, transform_world, wedges,
+from ..formats.sonar_params import SonarParams, params_with
+from ..formats.world import (MATERIALS, Material, Wall, World, load_world, rasterize, transform_world, wedges,
                     world_from_dict)
 
 __all__ = [

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .drive import Drive
-from .path import sample_path
-from .world import World
+from ..formats.drive import Drive
+from ..formats.path import sample_path
+from ..formats.world import World
 
 __all__ = ["Contact", "check_clearance", "first_contact", "wall_distances"]
 

@@ -13,11 +13,11 @@ from ..se2 import out_of_frame, wrap_deg_array
 from ..logs.robots import RobotProfile, load_robot
 from ..logs.sonarlog import new_header
 from .clearance import check_clearance
-from .drive import Drive, load_drive
+from ..formats.drive import Drive, load_drive
 from .motion import OdometryNoise, draw_calibration, simulate_motion
 from .sonar import build_scene, fire_batch
-from .sonar_params import SonarParams, params_with
-from .world import World, load_world, rasterize, transform_world
+from ..formats.sonar_params import SonarParams, params_with
+from ..formats.world import World, load_world, rasterize, transform_world
 
 COLUMNS = ["t_s", "x_mm", "y_mm", "th_deg", "sonar", "range_mm",
            "true_x_mm", "true_y_mm", "true_th_deg"]

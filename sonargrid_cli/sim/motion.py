@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
-from .drive import MAX_DRIVE_S, VelocityCommand
+from ..formats.drive import MAX_DRIVE_S, VelocityCommand
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ def simulate_motion(
         ``x_m, y_m, th_rad`` (th unwrapped), starting at (0, 0, 0).
     """
     ends = np.concatenate([[0.0], np.cumsum([c.duration_s for c in commands])])
-    if not ends[-1] <= MAX_DRIVE_S:  # a drive file is refused sooner, naming its segment (sim.drive)
+    if not ends[-1] <= MAX_DRIVE_S:  # a drive file is refused sooner, naming its segment (formats.drive)
         raise ParameterError(f"the commands last {ends[-1]:.4g} s: more than {MAX_DRIVE_S:g} s, the longest drive")
     n = int(np.ceil(ends[-1] / noise.step_s - 1e-9)) if len(commands) else 0
     t_grid = np.arange(n + 1) * noise.step_s

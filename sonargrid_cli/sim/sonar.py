@@ -16,9 +16,9 @@ from itertools import combinations, permutations
 
 import numpy as np
 
-from .beam import FLOOR_DB
-from .sonar_params import SonarParams
-from .world import World, wedges
+from .beam import FLOOR_DB, beam_table
+from ..formats.sonar_params import SonarParams
+from ..formats.world import World, wedges
 
 DB_PER_NEPER2 = 40.0 / math.log(10.0)  # 20 log10(exp(-2 x^2)) = -DB_PER_NEPER2 * x^2
 
@@ -428,7 +428,8 @@ def fire_batch(
     H_all = np.asarray(heading_rad, dtype=float).reshape(-1)
     if len(S_all) != len(H_all):
         raise ValueError("sensor_xy_m and heading_rad must have the same length")
-    beam = params.beam()
+    beam = beam_table(params.transducer_radius_mm, params.frequency_hz, params.sound_speed_m_s,
+                      params.bandwidth_frac)
     phi = _fan(scene, params, beam)
     scale = params.assumed_speed_m_s / params.sound_speed_m_s
     ranges = np.empty(len(S_all))

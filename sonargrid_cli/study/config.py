@@ -126,7 +126,7 @@ def _materials(doc: YamlDocument, value) -> dict:
     if not isinstance(value, dict) or not value:
         raise doc.error(("materials",), "must be a mapping of material name -> material keys "
                         "(reflectivity, roughness_mm, diffuse_db, edge_db, sonar_visible)")
-    from ..sim.world import _material  # the world file's own check, so both refuse the same
+    from ..formats.world import _material  # the world file's own check, so both refuse the same
 
     for name, mdoc in value.items():
         _material(mdoc, ("materials", name), doc)

@@ -19,9 +19,9 @@ import pandas as pd
 
 from ..errors import InputError
 from ..logs import load_robot, write_log
-from ..sim.drive import load_drive
+from ..formats.drive import load_drive
 from ..sim.experiment import simulate_run, true_map
-from ..sim.world import load_world, world_from_dict
+from ..formats.world import load_world, world_from_dict
 from ..yamlfile import YamlDocument, load_yaml, read_yaml_file
 from .config import StudyCase, StudyConfig
 from .verdict import across, across_task, case_rows, task_rows

@@ -60,7 +60,7 @@ def _extent(grid: Grid) -> str:
 
 
 def _world(path: Path, log_header: dict, grid: Grid) -> np.ndarray:
-    from ..sim.world import load_world, rasterize, transform_world
+    from ..formats.world import load_world, rasterize, transform_world
 
     world = load_world(path)
     if "start_pose" not in log_header:

@@ -9,7 +9,7 @@ A world file is YAML::
     walls:
       - {from: [0, 0], to: [6, 0], material: brick}
       - {points: [[0, 0], [0, 4.5], [1.5, 4.5]]}      # a polyline, default material (paint)
-    sonar: {m0_db: 40}              # optional overrides of sim.sonar_params.SonarParams
+    sonar: {m0_db: 40}              # optional overrides of formats.sonar_params.SonarParams
 
 Material keys and defaults (sonar-physics.md section 4): ``reflectivity`` R (1.0 hard),
 ``roughness_mm`` h rms (0.2 painted), ``diffuse_db`` S_d (null: no diffuse scattering),

@@ -1,7 +1,7 @@
 """The echo model's constants (sonar-physics.md section 4) and a world's overrides of them.
 
-Apart from the simulator (``sonar.py``) so that the world format can check a world's
-``sonar:`` overrides without importing the simulator that reads worlds.
+Part of the world format (a world's ``sonar:`` mapping overrides these fields), so it is
+checked where worlds are read, without the simulator (``sim/sonar.py``) that uses them.
 """
 
 from __future__ import annotations
@@ -10,7 +10,6 @@ import math
 from dataclasses import dataclass, fields, replace
 
 from ..errors import InputError, ParameterError
-from .beam import BeamTable, beam_table
 
 
 @dataclass(frozen=True)
@@ -82,10 +81,6 @@ class SonarParams:
     def bias_step_m(self) -> float:
         """One carrier cycle of range, (c/2) / f0."""
         return self.sound_speed_m_s / 2 / self.frequency_hz
-
-    def beam(self) -> BeamTable:
-        return beam_table(self.transducer_radius_mm, self.frequency_hz,
-                          self.sound_speed_m_s, self.bandwidth_frac)
 
 
 def params_with(overrides: dict, base: SonarParams = SonarParams(), source=None,

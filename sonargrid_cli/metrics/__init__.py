@@ -10,7 +10,8 @@ unknown. The exact definitions are in ``shared/spec/metrics.md``:
   :func:`map_agreement` / :func:`occupied_agreement` (``agreement``);
 - ground-free, added: :func:`mean_entropy` (``entropy``);
 - against a true map: :func:`map_score`, :func:`baron_correlation`,
-  :func:`occupied_f1` (``truth``);
+  :func:`occupied_f1`, :func:`truth_auc`, :func:`truth_ll` (``truth``);
+- held-out prediction (readings a map was not built from): module ``heldout``;
 - over a sweep: :func:`histogram_choice`, :func:`minimum_choice`,
   :func:`mean_choice`, :func:`lexicographic_choice`, :func:`spearman`, :func:`regret` (``selection``);
 - the paper's printed results beside ours, for a report: module ``reproduction``.
@@ -41,6 +42,8 @@ from .truth import (
     occupied_f1,
     occupied_scores,
     split_truth,
+    truth_auc,
+    truth_ll,
 )
 from .vsdns import (
     MOMENT_RTOL,
@@ -85,6 +88,8 @@ __all__ = [
     "UNOBSERVABLE",
     "map_score_cells",
     "occupied_f1",
+    "truth_auc",
+    "truth_ll",
     "occupied_scores",
     "MOMENT_RTOL",
     "UNKNOWN_VALUE",

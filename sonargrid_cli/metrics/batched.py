@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import stack_loops
+from . import ranking, stack_loops
 from ._validate import MetricInputError, as_float_array, as_truth, check_int, check_same_shape, check_threshold
 from .noise import _check_window
 from .truth import MAP_SCORE_CLIP, dilate
@@ -48,6 +48,8 @@ __all__ = [
     "both_agreements_many",
     "warm_up",
     "occupied_f1_many",
+    "truth_auc_many",
+    "truth_ll_many",
 ]
 
 #: Cells per slab of maps: bounds every function's temporaries (module docstring).
@@ -229,6 +231,28 @@ def baron_correlation_many(maps, truth, observable=None) -> np.ndarray:
     return out
 
 
+def _truth_weights(truth, observable, shape):
+    t = _grid_mask(truth, shape, "truth")
+    m = np.ones(shape, dtype=bool) if observable is None else _grid_mask(observable, shape, "observable")
+    cells = np.flatnonzero(m.reshape(-1)).astype(np.int64)
+    pos = t.reshape(-1)[cells].astype(np.float64)
+    return cells, pos, 1.0 - pos
+
+
+def truth_auc_many(maps, truth, observable=None) -> np.ndarray:
+    """``truth.truth_auc`` of every map of a (K, ny, nx) stack (one compiled pass, a sort per map)."""
+    g = as_maps(maps)
+    cells, pos, neg = _truth_weights(truth, observable, g.shape[1:])
+    return ranking.weighted_auc_many(_flat(g), cells, pos, neg)
+
+
+def truth_ll_many(maps, truth, observable=None) -> np.ndarray:
+    """``truth.truth_ll`` of every map of a (K, ny, nx) stack (one compiled pass)."""
+    g = as_maps(maps)
+    cells, pos, neg = _truth_weights(truth, observable, g.shape[1:])
+    return ranking.balanced_ll_many(_flat(g), cells, pos, neg, ranking.LL_CLIP)
+
+
 def occupied_f1_many(maps, truth, threshold: float = 0.5, tolerance: int = 1, observable=None) -> np.ndarray:
     """Occupied-cell F1 of every map with a tolerance in cells; see ``truth.occupied_scores``.
 
@@ -310,4 +334,10 @@ def warm_up() -> None:
     both_agreements_many(maps, maps)
     mean_entropy_many(maps)
     map_score_many(maps, truth, ~truth)
+    truth[0, 0] = True
+    truth_auc_many(maps, truth, None)
+    truth_ll_many(maps, truth, None)
+    from . import heldout
+
+    heldout.warm_up()
     vsdns_pair_many(np.zeros((1, 9), dtype=np.int64), np.zeros((1, 9)), np.zeros((1, 9)), 1)

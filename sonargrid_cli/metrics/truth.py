@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import MetricInputError, as_grid, as_truth, check_int, check_same_shape, check_threshold
+from .ranking import balanced_ll, roc_auc
 
 __all__ = [
     "FREE",
@@ -27,6 +28,8 @@ __all__ = [
     "baron_correlation",
     "occupied_scores",
     "occupied_f1",
+    "truth_auc",
+    "truth_ll",
 ]
 
 #: The three states of a true map as a sweep stores it (``truth.npy`` of a run, int8).
@@ -140,6 +143,45 @@ def baron_correlation(p, truth, observable=None) -> float:
         return float("nan")
     r = float(dx @ dy) / np.sqrt(sxx * syy)
     return float(np.clip(r, -1.0, 1.0))
+
+
+def truth_auc(p, truth, observable=None) -> float:
+    """ROC AUC of the map's probabilities against the true occupancy over the observable cells:
+    the share of (occupied, free) cell pairs in which the occupied cell has the higher
+    probability, ties counted half (the Mann-Whitney statistic, ``ranking.roc_auc``).
+
+    0.5 for an uninformative map, 1 for one that ranks every wall above every free cell
+    (whatever its calibration). NaN when the observable cells hold no occupied or no free one.
+
+    Examples
+    --------
+    >>> truth_auc([[0.9, 0.5, 0.5]], [[1, 0, 0]])
+    1.0
+    >>> truth_auc([[0.5, 0.5, 0.2]], [[1, 0, 0]])  # one tie (half), one win
+    0.75
+    """
+    g, t = _pair(p, truth)
+    m = _mask(observable, g.shape)
+    return roc_auc(g[t & m], g[~t & m])
+
+
+def truth_ll(p, truth, observable=None) -> float:
+    """Class-balanced mean log-likelihood of the truth under the map, over the observable cells:
+    (mean over occupied cells of ln p + mean over free cells of ln(1 - p)) / 2, p clipped to
+    [MAP_SCORE_CLIP, 1 - MAP_SCORE_CLIP], natural log (``ranking.balanced_ll``).
+
+    Class-balanced, as ``heldout_ll`` is: the plain mean over the observable cells would be
+    ``(map_score / n - 1) ln 2``, the map score again (and dominated by free cells, about
+    20 to 1). 0 is perfect, ln 0.5 = -0.693 an all-unknown map. NaN when either class is empty.
+
+    Examples
+    --------
+    >>> round(truth_ll([[0.5, 0.5]], [[1, 0]]), 6)
+    -0.693147
+    """
+    g, t = _pair(p, truth)
+    m = _mask(observable, g.shape)
+    return balanced_ll(g[t & m], g[~t & m])
 
 
 @dataclass(frozen=True)

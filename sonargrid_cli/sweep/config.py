@@ -85,6 +85,7 @@ from sonargrid_cli.sweep.expressions import (
 from ..fusion import rules as _rules
 from ..geometry.grid import MAX_CELLS
 from ..models import registry as _registry
+from ..metrics.heldout import BIN_RULES, HeldoutOptions
 from ..models.registry import Constraint
 from ..yamlfile import YamlDocument, load_yaml
 
@@ -122,7 +123,7 @@ TOP_KEYS = (
 RUN_KEYS = ("model", "fusion", "parameters")
 LOG_KEYS = ("a", "b")
 GRID_KEYS = ("resolution", "size", "origin")
-METRIC_KEYS = ("threshold", "window", "bins")
+METRIC_KEYS = ("threshold", "window", "bins", "heldout")
 RANGE_KEYS = ("min", "max", "step")
 MAX_RANGE_POLICIES = ("drop", "free")
 BACKENDS = ("threads", "loky", "dask")
@@ -204,6 +205,13 @@ class MetricsSpec:
     threshold: float = 0.5
     window: tuple[int, int] = (3, 3)
     bins: int = 14
+    heldout: HeldoutOptions = field(default_factory=HeldoutOptions)  # defaults: metrics.heldout
+
+    def measure_options(self):
+        """The measure families' options, as the workers take them (``measures.MeasureOptions``)."""
+        from .measures import MeasureOptions
+
+        return MeasureOptions(heldout=self.heldout)
 
     def __post_init__(self) -> None:
         if not 0 < self.threshold < 1:
@@ -344,6 +352,7 @@ class SweepConfig:
                 "threshold": self.metrics.threshold,
                 "window": list(self.metrics.window),
                 "bins": self.metrics.bins,
+                "heldout": self.metrics.heldout.to_dict(),
             },
             "truth": None if self.truth is None else str(self.truth),
             "jobs": self.jobs,
@@ -394,6 +403,25 @@ def _check_keys(ctx: _Ctx, key: Key, data: Mapping, allowed: Sequence[str], what
 def _type_name(v: Any) -> str:
     return {type(None): "null", bool: "a boolean", str: "a string", list: "a list",
             dict: "a mapping", int: "an integer", float: "a number"}.get(type(v), type(v).__name__)
+
+
+def _parse_heldout(ctx: _Ctx, key: Key, v: Any) -> HeldoutOptions:
+    """``metrics.heldout``: the held-out measures' options (defaults in ``metrics.heldout``)."""
+    if v is None:
+        return HeldoutOptions()
+    raw = _mapping(ctx, key, v)
+    _check_keys(ctx, key, raw, HeldoutOptions.keys(), "metrics.heldout key")
+    values: dict[str, Any] = {}
+    for name in ("cone_deg", "floor"):
+        if raw.get(name) is not None:
+            values[name] = _number(ctx, (*key, name), raw[name])
+    if raw.get("bin_rule") is not None:
+        values["bin_rule"] = _choice(ctx, (*key, "bin_rule"), raw["bin_rule"], BIN_RULES)
+    options = {**HeldoutOptions().to_dict(), **values}
+    problem = HeldoutOptions.problem_of(**options)
+    if problem is not None:
+        raise ctx.error((*key, problem[0]), problem[1])
+    return HeldoutOptions(**options)
 
 
 def check_scheduler(value: Any) -> str:
@@ -816,7 +844,8 @@ def parse_config(
     bins = 14
     if mraw.get("bins") is not None:
         bins = _bounded(ctx, ("metrics", "bins"), _integer(ctx, ("metrics", "bins"), mraw["bins"]), 1, MAX_BINS)
-    metrics = MetricsSpec(threshold=threshold, window=window, bins=bins)
+    heldout = _parse_heldout(ctx, ("metrics", "heldout"), mraw.get("heldout"))
+    metrics = MetricsSpec(threshold=threshold, window=window, bins=bins, heldout=heldout)
 
     # truth
     truth = None

@@ -9,6 +9,7 @@ the batched rows equal).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import threading
@@ -38,6 +39,8 @@ from ..metrics import (
     vsdns_from_moments,
 )
 from ..models import make_model
+from . import measures
+from .measures import MeasureContext, MeasureOptions
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,10 @@ RESULT_COLUMNS: tuple[Column, ...] = (
     Column("sampled_cells", "int64", "", "cells of map a that got at least one value other than 0.5 "
            "(Dempster-Shafer: cells updated; HIMM: cells with a certainty value above 0)"),
     Column("n_readings", "int64", "", "N: readings fused into map a (the geometry table's readings)"),
+    Column("heldout_halves_auc", "float64", "", "heldout_auc of the even cycles' map on the odd cycles' readings "
+           "and back, averaged"),
+    Column("forward_halves_ll", "float64", "", "forward_ll of the even cycles' map on the odd cycles' readings "
+           "and back, averaged"),
     Column("agree_positive", "int64", "b", "cells known in both maps, equal after thresholding"),
     Column("agree_negative", "int64", "b", "cells known in both maps, unequal after thresholding"),
     Column("agreement", "float64", "b", "agree_positive / (agree_positive + agree_negative)"),
@@ -75,11 +82,21 @@ RESULT_COLUMNS: tuple[Column, ...] = (
     Column("agree_occupied", "int64", "b", "cells occupied in both maps"),
     Column("disagree_occupied", "int64", "b", "cells occupied in exactly one map"),
     Column("known_cells_b", "int64", "b", "cells of map b with posterior other than 0.5"),
+    Column("heldout_auc", "float64", "b", "ROC AUC of map a at log b's axis samples: echo cells (occupied) "
+           "against the cells up to one short of the echo (free); ties half"),
+    Column("heldout_ll", "float64", "b", "class-balanced mean log-likelihood (nats) of log b's axis samples "
+           "under map a"),
+    Column("forward_ll", "float64", "b", "mean log-likelihood (nats) per reading of log b's ranges under a cone "
+           "forward model on map a (Thrun 2003; metrics.heldout)"),
     Column("map_score", "float64", "truth", "Martin-Moravec map score of map a over the observable cells"),
     Column("map_score_all", "float64", "truth", "the same over every cell (0.1's score: rewards painting the unseen)"),
     Column("baron", "float64", "truth", "Baron's cross-correlation of map a and the true map, observable cells"),
     Column("occupied_f1", "float64", "truth", "occupied-cell F1 of map a at the threshold, observable cells"),
     Column("observable_cells", "int64", "truth", "cells some sonar of log a could have seen (truth scored there)"),
+    Column("truth_auc", "float64", "truth", "ROC AUC of map a against the true occupancy, observable cells; "
+           "ties half"),
+    Column("truth_ll", "float64", "truth", "class-balanced mean log-likelihood (nats) of the truth under map a, "
+           "observable cells"),
     Column("build_ms", "float64", "", "time to build the maps and compute the measures, ms"),
     Column("error", "object", "", "None, or why the point failed"),
 )
@@ -116,6 +133,7 @@ class Task:
     build: str = ""  # which build of the tables: a directory rebuilt by a later sweep is a new build
     labels: tuple[tuple[str, str], ...] = ()  # per point: (model, fusion label)
     fusions: tuple[str, ...] = ()  # every rule label of the sweep: decides the rule-measure columns
+    options: MeasureOptions = MeasureOptions()  # the measure families' options (config metrics.heldout, ...)
 
 
 def warm_up(models: tuple[str, ...] = (), measures: bool = True) -> int:
@@ -191,6 +209,7 @@ def forget_tables(directories) -> None:
     with _LOADING:
         for directory in directories:
             _TABLES.pop(str(directory), None)
+    measures.forget_contexts({str(Path(d).parent) for d in directories})
 
 
 def run_task(task: Task, batch: bool = True):
@@ -200,6 +219,9 @@ def run_task(task: Task, batch: bool = True):
     """
     tables = {key: _table(d, task.build) for key, d in task.table_dirs.items()}
     truth = None if task.truth_path is None else np.load(task.truth_path, mmap_mode="r")
+    # the families' inputs lie beside the tables (``measures.save_measure_inputs``)
+    ctx = measures.load_context(str(Path(task.table_dirs["a"]).parent), task.build, tables["a"].grid, truth,
+                                task.options)
     labels = task.labels or ((task.model, "bayes"),) * len(task.points)
     extra = rule_columns(task.fusions)
     items = [(point, dict(zip(task.names, values)), model, fusion)
@@ -207,13 +229,13 @@ def run_task(task: Task, batch: bool = True):
     results: dict[int, tuple[dict, np.ndarray | None]] = {}
     if batch:
         for fusion, group in _batches(items, tables["a"].grid.n_cells):
-            results.update(_evaluate_batch(tables, fusion, group, truth, task.threshold, task.window))
+            results.update(_evaluate_batch(tables, fusion, group, truth, task.threshold, task.window, ctx))
     rows, maps = [], []
     for point, params, model, fusion in items:
         if point in results:
             row, posterior = results[point]
         else:
-            row, posterior = _evaluate_one(tables, model, params, truth, task.threshold, task.window, fusion)
+            row, posterior = _evaluate_one(tables, model, params, truth, task.threshold, task.window, fusion, ctx)
         row = {"point": point, "model": model, "fusion": fusion, **params,
                **({} if row.get("error") is not None else {c.name: np.nan for c in extra}), **row}
         rows.append(row)
@@ -227,9 +249,9 @@ def _own(params: dict) -> dict:
     return {k: v for k, v in params.items() if v == v}  # NaN: a parameter of another run's model
 
 
-def _evaluate_one(tables, model, params, truth, threshold, window, fusion):
+def _evaluate_one(tables, model, params, truth, threshold, window, fusion, ctx=None):
     try:
-        return evaluate_point(tables, model, _own(params), truth, threshold, window, fusion)
+        return evaluate_point(tables, model, _own(params), truth, threshold, window, fusion, ctx)
     except Exception as exc:  # one bad point must not stop the sweep: record why, go on
         return {"error": f"{type(exc).__name__}: {exc}"}, None
 
@@ -260,14 +282,14 @@ def _batches(items, n_cells: int):
             yield fusion, group[i:i + size]
 
 
-def _evaluate_batch(tables, fusion, group, truth, threshold, window) -> dict[int, tuple[dict, np.ndarray]]:
+def _evaluate_batch(tables, fusion, group, truth, threshold, window, ctx=None) -> dict[int, tuple[dict, np.ndarray]]:
     """:func:`evaluate_point` of a batch of points of one rule (``(point, model)`` pairs of one
     model), row for row; the batch's time is shared out evenly in ``build_ms``. If the batch
     fails (e.g. a cone wider than the table), the points are left to :func:`evaluate_point`."""
     start = time.perf_counter()
     points, models = [p for p, _ in group], [m for _, m in group]
     try:
-        columns, post_a = _batch_measures(tables, fusion, models, truth, threshold, window)
+        columns, post_a = _batch_measures(tables, fusion, models, truth, threshold, window, ctx)
     except Exception:
         return {}
     build_ms = (time.perf_counter() - start) * 1000.0 / len(points)
@@ -280,8 +302,10 @@ def _evaluate_batch(tables, fusion, group, truth, threshold, window) -> dict[int
     return out
 
 
-def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[dict, np.ndarray]:
-    """Every measure column of K maps of one rule, name -> (int or float, (K,) values), and map a's stack."""
+def _batch_measures(tables, fusion, models, truth, threshold, window, ctx=None) -> tuple[dict, np.ndarray]:
+    """Every measure column of K maps of one rule, name -> (int or float, (K,) values), and map a's stack.
+
+    ``ctx``: the measure families' prepared inputs (``measures.load_context``), required."""
     build = BATCHED_BUILDERS[fusion]
     table = tables["a"]
     evidence = build(table, models, 2, True)
@@ -289,7 +313,8 @@ def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[d
     n_readings = table.n_readings
     k = len(models)
     noise = batched.derivative_noise_many(post_a, window)
-    halves = batched.map_agreement_many(evidence.part_posteriors(0), evidence.part_posteriors(1), threshold)
+    parts = (evidence.part_posteriors(0), evidence.part_posteriors(1))
+    halves = batched.map_agreement_many(*parts, threshold)
     moments = evidence.moments
     literal, seen = ([np.nan] * k,) * 2 if moments is None else batched.vsdns_pair_many(*moments, n_readings)
     columns = {
@@ -304,6 +329,8 @@ def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[d
         "sampled_cells": (int, evidence.sampled_cells),
         "n_readings": (int, [n_readings] * k),
     }
+    families, ctx = _families(ctx, truth)
+    columns.update(_family_values(families, "", lambda f: f.many(ctx, post_a, parts)))
     if "b" in tables:
         post_b = build(tables["b"], models, 1, False).posteriors()
         agree, occupied = batched.both_agreements_many(post_a, post_b, threshold)
@@ -312,6 +339,7 @@ def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[d
                        agree_only_b=(int, agree.only_b), agreement_all=(float, occupied.agreement_all),
                        agree_occupied=(int, occupied.agree_occupied),
                        disagree_occupied=(int, occupied.disagree_occupied), known_cells_b=(int, _known(post_b)))
+        columns.update(_family_values(families, "b", lambda f: f.many(ctx, post_a, parts)))
     if truth is not None:
         occupied, observable = split_truth(truth)
         columns.update(map_score=(float, batched.map_score_many(post_a, occupied, observable)),
@@ -320,8 +348,36 @@ def _batch_measures(tables, fusion, models, truth, threshold, window) -> tuple[d
                        occupied_f1=(float, batched.occupied_f1_many(post_a, occupied, threshold,
                                                                     observable=observable)),
                        observable_cells=(int, [int(np.count_nonzero(observable))] * k))
+        columns.update(_family_values(families, "truth", lambda f: f.many(ctx, post_a, parts)))
     columns.update({name: (float, values) for name, values in evidence.measures().items()})
     return columns, post_a
+
+
+def _families(ctx: MeasureContext | None, truth):
+    """The measure families (``measures.FAMILIES``) and their context, holding ``truth`` split."""
+    if ctx is None:
+        raise ValueError("no prepared inputs for the measure families (measures.load_context)")
+    occupied, observable = (None, None) if truth is None else split_truth(truth)
+    return measures.FAMILIES, dataclasses.replace(ctx, occupied=occupied, observable=observable)
+
+
+def _family_values(families, needs: str, score) -> dict:
+    """The columns of the families of ``needs``, as ``name -> (float, values)``, in family order."""
+    out = {}
+    for family in families:
+        if family.needs == needs:
+            values = score(family)
+            out.update({name: (float, values[name]) for name in family.columns})
+    return out
+
+
+def _family_row(families, needs: str, ctx, post, parts) -> dict:
+    out = {}
+    for family in families:
+        if family.needs == needs:
+            values = family.one(ctx, post, parts)
+            out.update({name: float(values[name]) for name in family.columns})
+    return out
 
 
 def _known(maps: np.ndarray) -> np.ndarray:
@@ -329,9 +385,11 @@ def _known(maps: np.ndarray) -> np.ndarray:
 
 
 def evaluate_point(tables: dict[str, GeometryTable], model_name: str, params: dict, truth, threshold: float,
-                   window, fusion: str = "bayes") -> tuple[dict, np.ndarray]:
+                   window, fusion: str = "bayes", ctx: MeasureContext | None = None) -> tuple[dict, np.ndarray]:
     """Every measure of one parameter set under one fusion rule (label, e.g. ``himm+gro``):
     the paper's three, the extra ones, the rule's own, and the true scores.
+
+    ``ctx`` holds the measure families' prepared inputs (``measures.load_context``), required.
 
     VSDNS needs the per-cell sums of P(s|O) - 0.5, which only the Bayes rule keeps: NaN
     under the others.
@@ -343,7 +401,8 @@ def evaluate_point(tables: dict[str, GeometryTable], model_name: str, params: di
     post_a = evidence.posterior()
     n_readings = tables["a"].n_readings
     noise_total, noise_mean = derivative_noise(post_a, window)
-    halves = map_agreement(evidence.part_posterior(0), evidence.part_posterior(1), threshold)
+    parts = (evidence.part_posterior(0), evidence.part_posterior(1))
+    halves = map_agreement(*parts, threshold)
     moments = evidence.moments
     row = {
         "vsdns": np.nan if moments is None else literal_vsdns_from_moments(*moments, n_readings),
@@ -357,6 +416,8 @@ def evaluate_point(tables: dict[str, GeometryTable], model_name: str, params: di
         "sampled_cells": evidence.sampled_cells,
         "n_readings": int(n_readings),
     }
+    families, ctx = _families(ctx, truth)
+    row.update(_family_row(families, "", ctx, post_a, parts))
     if "b" in tables:
         post_b = rule.build(tables["b"], model, moments=False, **options).posterior()
         agree = map_agreement(post_a, post_b, threshold)
@@ -366,6 +427,7 @@ def evaluate_point(tables: dict[str, GeometryTable], model_name: str, params: di
                    agreement_all=occupied.agreement_all, agree_occupied=occupied.agree_occupied,
                    disagree_occupied=occupied.disagree_occupied,
                    known_cells_b=int(np.count_nonzero(post_b != 0.5)))
+        row.update(_family_row(families, "b", ctx, post_a, parts))
     if truth is not None:
         occupied, observable = split_truth(truth)
         row.update(map_score=map_score(post_a, occupied, observable),
@@ -373,6 +435,7 @@ def evaluate_point(tables: dict[str, GeometryTable], model_name: str, params: di
                    baron=baron_correlation(post_a, occupied, observable),
                    occupied_f1=occupied_f1(post_a, occupied, threshold, observable=observable),
                    observable_cells=int(np.count_nonzero(observable)))
+        row.update(_family_row(families, "truth", ctx, post_a, parts))
     row.update(evidence.measures())
     row["build_ms"] = (time.perf_counter() - start) * 1000.0
     row["error"] = None

@@ -16,6 +16,7 @@ from ..fusion import rules
 from ..mapping import grid_for_logs, header_used_sonars, max_range_cells as log_max_range_cells, select_readings
 from ..models import registry
 from .config import SweepConfig
+from .measures import save_measure_inputs
 from .truth import observable_truth, truth_on_grid
 
 
@@ -116,11 +117,15 @@ def prepare(config: SweepConfig, table_dir: Path | None = None) -> SweepInputs:
 
     # The table and visibility kernels release the GIL; the map kernels compile in the
     # workers meanwhile (``evaluate.warm_up``).
-    with ThreadPoolExecutor(max_workers=len(logs) + 1) as pool:
+    with ThreadPoolExecutor(max_workers=len(logs) + 2) as pool:
         builds = [pool.submit(table_for, key) for key in logs]
         truth_future = pool.submit(scored_truth)
+        # the measure families' inputs (held-out readings, log b in a's frame) beside the tables
+        extra_future = pool.submit(save_measure_inputs, logs, grid, config.max_range_policy,
+                                   config.metrics.measure_options(), table_dir)
         tables = dict(zip(logs, (b.result() for b in builds)))
         truth = truth_future.result()
+        extra_future.result()
     empty = [key for key, table in tables.items() if table.n_rows == 0]
     if empty:  # every map would be unknown: 0 known cells is an error, not a success
         raise InputError(config.source, f"grid: the grid ({grid.nx} x {grid.ny} cells of {grid.resolution} m at "

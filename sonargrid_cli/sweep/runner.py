@@ -285,7 +285,7 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
     point_labels = dict(zip(labels.index, zip(labels["model"], labels["fusion"])))
     tasks = [Task(table_dirs, truth_path, config.model, names, tuple(batch), tuple(values[i] for i in batch),
                   config.metrics.threshold, tuple(config.metrics.window), save_maps, build,
-                  tuple(point_labels[i] for i in batch), fusions)
+                  tuple(point_labels[i] for i in batch), fusions, config.metrics.measure_options())
              for batch in plan_tasks(batch_order(pending, points, labels), jobs, task_size)]
 
     computed = 0

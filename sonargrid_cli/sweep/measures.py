@@ -1,0 +1,282 @@
+"""Measure families that need more than the maps: what they prepare once, how they score.
+
+A *family* is a set of results columns computed from a batch's maps and inputs the sweep
+prepares once, before the workers run, and saves beside the geometry tables (``RUN/tables/``)
+as ``.npy`` files the workers memory-map. Two hooks:
+
+Preparation (the sweep's process, :func:`save_measure_inputs`, called by ``prepare.prepare``):
+    ``tables/heldout_b/``      log b's readings as map a's held-out readings
+                               (``metrics.heldout.PredictionSet``: axis samples, forward bins)
+    ``tables/heldout_halves/`` log a's own readings, part = firing cycle's parity
+    ``tables/task_b/``         log b per reading, in map a's frame (:func:`task_inputs`):
+                               ``odometry.npy`` (n, 3) [x_mm, y_mm, th_deg], ``true_poses.npy``
+                               (n, 3) (the odometry again when the log has no truth; see
+                               ``task.json``'s ``from_truth``), ``sonar.npy`` (n,) int,
+                               ``range_mm.npy`` (n,), ``t_s.npy`` (n,), ``mounts.npy`` (sonars, 3)
+                               [x_mm, y_mm, th_deg], ``task.json`` (``max_range_mm``,
+                               ``from_truth``, the two ``start_pose``s)
+
+Scoring (the workers, :data:`FAMILIES`): each :class:`Family` has ``needs`` (as a results
+column's: ``""``, ``"b"``, ``"truth"``), its ``columns`` (names in ``evaluate.RESULT_COLUMNS``),
+``many(ctx, maps, parts) -> {name: (K,) array}`` run by ``evaluate._batch_measures`` on a
+batch's stack, and ``one(ctx, map, parts) -> {name: float}`` run by ``evaluate.evaluate_point``
+(the reference the batched rows must equal). ``ctx`` is a :class:`MeasureContext`: the grid,
+the truth split into ``occupied`` / ``observable``, the loaded inputs by directory name
+(``ctx.inputs["task_b"]`` is a dict of the arrays above, memory-mapped), and the families'
+options (``ctx.options["heldout"]`` a ``HeldoutOptions``).
+
+To add a family (localisation, navigation): its columns in ``RESULT_COLUMNS``, a preparer in
+:data:`PREPARERS` if it needs new arrays, its options (defaults in its own module) in
+``MeasureOptions``, and a ``Family`` in :data:`FAMILIES`. E.g. localisation: ``needs="b"``,
+``many = lambda ctx, maps, parts: localisation_scores(maps, ctx.grid, t["odometry"],
+t["true_poses"], t["sonar"], t["range_mm"], t["mounts"], ctx.task_meta["max_range_mm"],
+ctx.options["localisation"])`` with ``t = ctx.inputs["task_b"]``; navigation: ``needs="truth"``,
+``navigation_scores(maps, ctx.occupied, ctx.observable, ctx.grid.resolution, options)``.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ..geometry import Grid
+from ..geometry.se2 import in_frame, out_of_frame, wrap_deg_array
+from ..metrics import heldout
+from ..metrics.heldout import HeldoutOptions, PredictionSet
+
+__all__ = ["Family", "FAMILIES", "MeasureContext", "save_measure_inputs", "task_inputs", "to_frame",
+           "load_context", "forget_contexts", "INPUT_DIRS"]
+
+#: The directories under ``RUN/tables/`` that :func:`save_measure_inputs` writes (by need).
+INPUT_DIRS = {"heldout_b": "b", "heldout_halves": "", "task_b": "b"}
+
+
+# ------------------------------------------------------------------ frames
+
+def _start(header: dict) -> tuple[float, float, float]:
+    pose = header.get("start_pose")
+    return (0.0, 0.0, 0.0) if pose is None else tuple(float(v) for v in pose)
+
+
+def to_frame(x, y, th_deg, start_from, start_to, scale: float = 1.0):
+    """Poses ``(x, y, th_deg)`` given in the frame of a log that started at ``start_from``
+    (``[x_m, y_m, th_deg]`` in the world, a header's ``start_pose``), in the frame of a log that
+    started at ``start_to``; ``scale`` is the poses' length unit per metre (1000 for mm).
+
+    ``to_frame(*to_frame(x, y, th, s1, s2), s2, s1)`` gives the poses back.
+    """
+    fx, fy, fth = start_from
+    tx, ty, tth = start_to
+    wx, wy = out_of_frame((fx * scale, fy * scale, np.deg2rad(fth)), np.asarray(x, float), np.asarray(y, float))
+    ax, ay = in_frame((tx * scale, ty * scale, np.deg2rad(tth)), wx, wy)
+    return ax, ay, wrap_deg_array(np.asarray(th_deg, float) + fth - tth)
+
+
+def task_inputs(log_b, log_a) -> tuple[dict[str, np.ndarray], dict]:
+    """Log b per reading in map a's frame (the arrays of ``tables/task_b/``) and its facts."""
+    frame = log_b.frame
+    start_b, start_a = _start(log_b.header), _start(log_a.header)
+
+    def poses(xc, yc, tc):
+        x, y, th = to_frame(frame[xc].to_numpy(float), frame[yc].to_numpy(float), frame[tc].to_numpy(float),
+                            start_b, start_a, 1000.0)
+        return np.ascontiguousarray(np.stack([x, y, th], axis=1))
+
+    odometry = poses("x_mm", "y_mm", "th_deg")
+    from_truth = bool(log_b.has_truth)
+    true_poses = poses("true_x_mm", "true_y_mm", "true_th_deg") if from_truth else odometry.copy()
+    arrays = {
+        "odometry": odometry,
+        "true_poses": true_poses,
+        "sonar": frame["sonar"].to_numpy(np.int64),
+        "range_mm": frame["range_mm"].to_numpy(float),
+        "t_s": frame["t_s"].to_numpy(float) if "t_s" in frame else np.arange(len(frame), dtype=float),
+        "mounts": np.ascontiguousarray(log_b.mounts, dtype=float),
+    }
+    meta = {"max_range_mm": float(log_b.max_range_mm), "from_truth": from_truth,
+            "start_pose_a": list(start_a), "start_pose_b": list(start_b)}
+    return arrays, meta
+
+
+# ------------------------------------------------------------------ preparation
+
+def _readings_in_cells(readings, grid: Grid, start_from, start_to):
+    """A log's sensor readings (``geometry.Readings``, metres) in cells of ``grid`` in another frame."""
+    x, y, th = to_frame(readings.x, readings.y, np.rad2deg(readings.heading), start_from, start_to)
+    res = grid.resolution
+    return (x - grid.x0) / res, (y - grid.y0) / res, np.deg2rad(th), readings.range_m / res, readings.no_echo
+
+
+def save_measure_inputs(logs: dict, grid: Grid, max_range_policy: str, options: "MeasureOptions",
+                        directory: Path | None) -> dict[str, Any]:
+    """Build (and with ``directory`` save under it) every family's prepared inputs: the
+    ``INPUT_DIRS`` whose need the logs meet. Returns them by directory name."""
+    from ..geometry import sensor_readings
+
+    out: dict[str, Any] = {}
+    log_a = logs["a"]
+    start_a = _start(log_a.header)
+    max_range = log_a.max_range_mm / 1000.0 / grid.resolution
+    cone = options.heldout.cone_deg
+    ra = sensor_readings(log_a)
+    cx, cy, th, s, no_echo = _readings_in_cells(ra, grid, start_a, start_a)
+    out["heldout_halves"] = PredictionSet.build(cx, cy, th, s, no_echo, ra.cycle % 2, 2, max_range, grid.nx,
+                                                grid.ny, max_range_policy, cone)
+    if "b" in logs:
+        log_b = logs["b"]
+        rb = sensor_readings(log_b)
+        cx, cy, th, s, no_echo = _readings_in_cells(rb, grid, _start(log_b.header), start_a)
+        out["heldout_b"] = PredictionSet.build(cx, cy, th, s, no_echo, np.zeros(len(rb), np.int64), 1, max_range,
+                                               grid.nx, grid.ny, max_range_policy, cone)
+        out["task_b"] = task_inputs(log_b, log_a)
+    if directory is not None:
+        for name, value in out.items():
+            target = Path(directory) / name
+            if isinstance(value, PredictionSet):
+                value.save(target)
+            else:
+                arrays, meta = value
+                target.mkdir(parents=True, exist_ok=True)
+                for key, arr in arrays.items():
+                    np.save(target / f"{key}.npy", arr)
+                (target / "task.json").write_text(json.dumps(meta, indent=1))
+    return out
+
+
+def load_inputs(directory: str | Path) -> dict[str, Any]:
+    """The saved inputs under ``directory`` (a run's ``tables/``), memory-mapped, by name."""
+    directory = Path(directory)
+    out: dict[str, Any] = {}
+    for name in INPUT_DIRS:
+        path = directory / name
+        if not path.is_dir():
+            continue
+        if (path / "prediction.json").exists():
+            out[name] = PredictionSet.load(path)
+        else:
+            meta = json.loads((path / "task.json").read_text())
+            arrays = {p.stem: np.load(p, mmap_mode="r") for p in sorted(path.glob("*.npy"))}
+            out[name] = (arrays, meta)
+    return out
+
+
+# ------------------------------------------------------------------ options
+
+@dataclass(frozen=True)
+class MeasureOptions:
+    """The families' options, each family's defaults in its own module (``metrics.heldout``)."""
+
+    heldout: HeldoutOptions = field(default_factory=HeldoutOptions)
+
+    def by_family(self) -> dict[str, Any]:
+        return {"heldout": self.heldout}
+
+
+# ------------------------------------------------------------------ scoring
+
+@dataclass(frozen=True)
+class MeasureContext:
+    grid: Grid
+    occupied: np.ndarray | None
+    observable: np.ndarray | None
+    inputs: dict[str, Any]
+    options: dict[str, Any]
+
+    @property
+    def task_meta(self) -> dict:
+        return self.inputs["task_b"][1]
+
+
+@dataclass(frozen=True)
+class Family:
+    name: str
+    needs: str
+    columns: tuple[str, ...]
+    many: Callable[[MeasureContext, np.ndarray, tuple], dict]
+    one: Callable[[MeasureContext, np.ndarray, tuple], dict]
+
+
+def _truth_many(ctx, maps, parts):
+    from ..metrics import batched
+
+    return {"truth_auc": batched.truth_auc_many(maps, ctx.occupied, ctx.observable),
+            "truth_ll": batched.truth_ll_many(maps, ctx.occupied, ctx.observable)}
+
+
+def _truth_one(ctx, p, parts):
+    from ..metrics import truth_auc, truth_ll
+
+    return {"truth_auc": truth_auc(p, ctx.occupied, ctx.observable),
+            "truth_ll": truth_ll(p, ctx.occupied, ctx.observable)}
+
+
+def _heldout_many(ctx, maps, parts):
+    pset, opts = ctx.inputs["heldout_b"], ctx.options["heldout"]
+    auc, ll = heldout.heldout_many(maps, pset)
+    return {"heldout_auc": auc, "heldout_ll": ll, "forward_ll": heldout.forward_ll_many(maps, pset, opts)}
+
+
+def _heldout_one(ctx, p, parts):
+    pset, opts = ctx.inputs["heldout_b"], ctx.options["heldout"]
+    auc, ll = heldout.heldout_scores(p, pset)
+    return {"heldout_auc": auc, "heldout_ll": ll, "forward_ll": heldout.forward_ll(p, pset, opts)}
+
+
+def _halves_many(ctx, maps, parts):
+    """The even cycles' maps predict the odd cycles' readings and back, the two averaged."""
+    pset, opts = ctx.inputs["heldout_halves"], ctx.options["heldout"]
+    even, odd = parts
+    auc = (heldout.heldout_many(even, pset, part=1)[0] + heldout.heldout_many(odd, pset, part=0)[0]) / 2.0
+    ll = (heldout.forward_ll_many(even, pset, opts, part=1) + heldout.forward_ll_many(odd, pset, opts, part=0)) / 2.0
+    return {"heldout_halves_auc": auc, "forward_halves_ll": ll}
+
+
+def _halves_one(ctx, p, parts):
+    pset, opts = ctx.inputs["heldout_halves"], ctx.options["heldout"]
+    even, odd = parts
+    auc = (heldout.heldout_scores(even, pset, part=1)[0] + heldout.heldout_scores(odd, pset, part=0)[0]) / 2.0
+    ll = (heldout.forward_ll(even, pset, opts, part=1) + heldout.forward_ll(odd, pset, opts, part=0)) / 2.0
+    return {"heldout_halves_auc": auc, "forward_halves_ll": ll}
+
+
+#: The families, in results-column order (their columns are in ``evaluate.RESULT_COLUMNS``).
+FAMILIES: tuple[Family, ...] = (
+    Family("halves", "", ("heldout_halves_auc", "forward_halves_ll"), _halves_many, _halves_one),
+    Family("heldout", "b", ("heldout_auc", "heldout_ll", "forward_ll"), _heldout_many, _heldout_one),
+    Family("truth_rank", "truth", ("truth_auc", "truth_ll"), _truth_many, _truth_one),
+)
+
+
+def active(ctx: MeasureContext, has_b: bool, has_truth: bool) -> tuple[Family, ...]:
+    """The families the run's inputs allow."""
+    have = {"", *(["b"] if has_b else []), *(["truth"] if has_truth else [])}
+    return tuple(f for f in FAMILIES if f.needs in have)
+
+
+# Per process: a run's prepared inputs, loaded once per build (as ``evaluate._table``).
+_CONTEXTS: dict[str, tuple[str, dict]] = {}
+_LOADING = threading.Lock()
+
+
+def load_context(directory: str, build: str, grid: Grid, truth, options: MeasureOptions) -> MeasureContext:
+    """The context of a task: inputs under ``directory`` (memory-mapped, cached per build)."""
+    from ..metrics import split_truth
+
+    with _LOADING:
+        cached = _CONTEXTS.get(directory)
+        if cached is None or cached[0] != build:
+            _CONTEXTS[directory] = (build, load_inputs(directory))
+        inputs = _CONTEXTS[directory][1]
+    occupied, observable = (None, None) if truth is None else split_truth(truth)
+    return MeasureContext(grid, occupied, observable, inputs, options.by_family())
+
+
+def forget_contexts(directories) -> None:
+    with _LOADING:
+        for directory in directories:
+            _CONTEXTS.pop(str(directory), None)

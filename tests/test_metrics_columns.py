@@ -10,6 +10,7 @@ from sonargrid_cli.geometry import Grid, build_table
 from sonargrid_cli.geometry.poses import Readings
 from sonargrid_cli.metrics import derivative_noise
 from sonargrid_cli.sweep.evaluate import RESULT_COLUMNS, evaluate_point, result_columns
+from sonargrid_cli.sweep.measures import MeasureOptions, context_for, prediction_sets
 
 from .reference import (
     proposed_p,
@@ -40,6 +41,12 @@ def readings(seed, n=24):
     return Readings(x, y, heading, range_m, no_echo, np.arange(n) // 6)
 
 
+def context(policy="drop", has_b=True):
+    """The measure families' inputs of these readings (max range 1.5 m: 7.5 cells)."""
+    return context_for(GRID, prediction_sets(readings(1), GRID, 7.5, policy, MeasureOptions(),
+                                             readings(2) if has_b else None))
+
+
 def stack_of(rd, policy):
     return reference_stack(rd.x, rd.y, rd.heading, rd.range_m, rd.no_echo, GRID,
                            lambda r, a, s, free: proposed_p(r, a, s, free=free, **PARAMS), policy)
@@ -48,7 +55,7 @@ def stack_of(rd, policy):
 @pytest.mark.parametrize("policy", ["drop", "free"])
 def test_new_measures_equal_the_explicit_stack(policy):
     tables = {key: build_table(readings(seed), GRID, 40.0, 1.5, policy) for key, seed in (("a", 1), ("b", 2))}
-    row, post = evaluate_point(tables, "proposed", PARAMS, None, 0.5, (3, 3))
+    row, post = evaluate_point(tables, "proposed", PARAMS, None, 0.5, (3, 3), ctx=context(policy))
     stack_a, stack_b = stack_of(readings(1), policy), stack_of(readings(2), policy)
     # N: every reading fused, also the one that reaches no cell; no-echo ones only under "free"
     assert row["n_readings"] == stack_a.shape[2] == (24 if policy == "free" else 24 - 5)
@@ -73,7 +80,7 @@ def test_rows_have_exactly_the_listed_columns(has_b, has_truth):
     truth = np.zeros(GRID.shape, dtype=bool) if has_truth else None
     if has_truth:
         truth[0, :] = True
-    row, _ = evaluate_point(tables, "proposed", PARAMS, truth, 0.5, (3, 3))
+    row, _ = evaluate_point(tables, "proposed", PARAMS, truth, 0.5, (3, 3), ctx=context(has_b=has_b))
     assert list(row) == [c.name for c in result_columns(has_b, has_truth)]
     for c in result_columns(has_b, has_truth):
         value = row[c.name]

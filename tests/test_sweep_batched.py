@@ -41,6 +41,10 @@ def test_batched_rows_equal_the_per_set_rows_on_every_column(tmp_path, fusion):
     got, want = pd.DataFrame(rows), pd.DataFrame(ref_rows)
     assert list(got.columns) == list(want.columns) and len(got) == 24
     assert got["error"].isna().all() and set(got["fusion"]) == {fusion}
+    new = ["heldout_halves_auc", "forward_halves_ll", "heldout_auc", "heldout_ll", "forward_ll", "truth_auc",
+           "truth_ll"]
+    assert got[new].notna().all().all() and (got[["heldout_auc", "truth_auc"]] > 0.5).all().all()
+    assert got[new].nunique().min() > 1  # the maps differ, and so do their scores
     if fusion == "dempster-shafer":  # the rule's own columns, batched too
         assert got["ds_total_conflict"].notna().all() and got["vsdns"].isna().all()
     for name in want.columns:
@@ -105,11 +109,19 @@ def test_warm_up_compiles_the_measures_passes_for_a_sweeps_batch(tmp_path):
     config = load_config(make_config(tmp_path, steps=20))
     inputs = prepare(config, table_dir=tmp_path / "tables")
     warm_up(())
-    passes = [f for f in vars(stack_loops).values() if isinstance(f, numba.core.registry.CPUDispatcher)]
-    assert len(passes) >= 6
+    from sonargrid_cli.metrics import heldout, ranking
+
+    passes = [f for module in (stack_loops, heldout, ranking) for f in vars(module).values()
+              if isinstance(f, numba.core.registry.CPUDispatcher) and not f.__name__.startswith("_traverse")
+              and f.__name__ != "_axis_samples"]
+    assert len(passes) >= 9
     before = {f: set(f.signatures) for f in passes}
     models = [make_model("proposed", p5=10.0), make_model("proposed", p5=10.0, p2=0.1)]
-    columns, _ = _batch_measures(inputs.tables, "bayes", models, inputs.truth, 0.5, (3, 3))
+    from sonargrid_cli.sweep.measures import load_context
+
+    ctx = load_context(str(tmp_path / "tables"), "b1", inputs.grid, inputs.truth,
+                       config.metrics.measure_options())
+    columns, _ = _batch_measures(inputs.tables, "bayes", models, inputs.truth, 0.5, (3, 3), ctx)
     assert np.isfinite(columns["vsdns"][1]).all() and np.isfinite(columns["map_score"][1]).all()
     assert {f: set(f.signatures) for f in passes} == before  # nothing compiled anew
 

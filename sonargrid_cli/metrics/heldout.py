@@ -490,6 +490,11 @@ def _flat(maps, pset: PredictionSet) -> np.ndarray:
 def warm_up() -> None:
     """Compile (or load) the compiled passes for the types a sweep gives them."""
     pset = PredictionSet.build([0.5], [0.5], [0.0], [2.0], [False], [0], 1, 3.0, 3, 3, "drop", 12.5)
+    views = {}
+    for name in _SET_ARRAYS:  # read-only, as the workers' memory maps are (numba types them apart)
+        views[name] = getattr(pset, name).view()
+        views[name].flags.writeable = False
+    pset = replace(pset, **views)
     maps = np.full((1, 3, 3), 0.5)
     heldout_many(maps, pset)
     for rule in BIN_RULES:

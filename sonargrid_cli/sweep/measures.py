@@ -50,7 +50,8 @@ from ..metrics import heldout
 from ..metrics.heldout import HeldoutOptions, PredictionSet
 
 __all__ = ["Family", "FAMILIES", "MeasureContext", "save_measure_inputs", "task_inputs", "to_frame",
-           "load_context", "forget_contexts", "INPUT_DIRS"]
+           "load_context", "forget_contexts", "INPUT_DIRS", "prediction_sets",
+           "MeasureOptions", "context_for"]
 
 #: The directories under ``RUN/tables/`` that :func:`save_measure_inputs` writes (by need).
 INPUT_DIRS = {"heldout_b": "b", "heldout_halves": "", "task_b": "b"}
@@ -112,27 +113,35 @@ def _readings_in_cells(readings, grid: Grid, start_from, start_to):
     return (x - grid.x0) / res, (y - grid.y0) / res, np.deg2rad(th), readings.range_m / res, readings.no_echo
 
 
+def prediction_sets(readings_a, grid: Grid, max_range_cells: float, max_range_policy: str,
+                    options: "MeasureOptions", readings_b=None, start_a=(0.0, 0.0, 0.0),
+                    start_b=(0.0, 0.0, 0.0)) -> dict[str, PredictionSet]:
+    """The held-out families' sets of readings: ``heldout_halves`` (log a's readings, part =
+    firing cycle's parity) and, with ``readings_b`` (``geometry.Readings`` in log b's frame),
+    ``heldout_b`` (log b's readings in map a's frame)."""
+    cone = options.heldout.cone_deg
+    cx, cy, th, s, no_echo = _readings_in_cells(readings_a, grid, start_a, start_a)
+    out = {"heldout_halves": PredictionSet.build(cx, cy, th, s, no_echo, readings_a.cycle % 2, 2, max_range_cells,
+                                                 grid.nx, grid.ny, max_range_policy, cone)}
+    if readings_b is not None:
+        cx, cy, th, s, no_echo = _readings_in_cells(readings_b, grid, start_b, start_a)
+        out["heldout_b"] = PredictionSet.build(cx, cy, th, s, no_echo, np.zeros(len(readings_b), np.int64), 1,
+                                               max_range_cells, grid.nx, grid.ny, max_range_policy, cone)
+    return out
+
+
 def save_measure_inputs(logs: dict, grid: Grid, max_range_policy: str, options: "MeasureOptions",
                         directory: Path | None) -> dict[str, Any]:
     """Build (and with ``directory`` save under it) every family's prepared inputs: the
     ``INPUT_DIRS`` whose need the logs meet. Returns them by directory name."""
     from ..geometry import sensor_readings
 
-    out: dict[str, Any] = {}
-    log_a = logs["a"]
-    start_a = _start(log_a.header)
-    max_range = log_a.max_range_mm / 1000.0 / grid.resolution
-    cone = options.heldout.cone_deg
-    ra = sensor_readings(log_a)
-    cx, cy, th, s, no_echo = _readings_in_cells(ra, grid, start_a, start_a)
-    out["heldout_halves"] = PredictionSet.build(cx, cy, th, s, no_echo, ra.cycle % 2, 2, max_range, grid.nx,
-                                                grid.ny, max_range_policy, cone)
-    if "b" in logs:
-        log_b = logs["b"]
-        rb = sensor_readings(log_b)
-        cx, cy, th, s, no_echo = _readings_in_cells(rb, grid, _start(log_b.header), start_a)
-        out["heldout_b"] = PredictionSet.build(cx, cy, th, s, no_echo, np.zeros(len(rb), np.int64), 1, max_range,
-                                               grid.nx, grid.ny, max_range_policy, cone)
+    log_a, log_b = logs["a"], logs.get("b")
+    out: dict[str, Any] = prediction_sets(
+        sensor_readings(log_a), grid, log_a.max_range_mm / 1000.0 / grid.resolution, max_range_policy, options,
+        None if log_b is None else sensor_readings(log_b), _start(log_a.header),
+        _start(log_a.header) if log_b is None else _start(log_b.header))
+    if log_b is not None:
         out["task_b"] = task_inputs(log_b, log_a)
     if directory is not None:
         for name, value in out.items():
@@ -274,6 +283,12 @@ def load_context(directory: str, build: str, grid: Grid, truth, options: Measure
         inputs = _CONTEXTS[directory][1]
     occupied, observable = (None, None) if truth is None else split_truth(truth)
     return MeasureContext(grid, occupied, observable, inputs, options.by_family())
+
+
+def context_for(grid: Grid, inputs: dict[str, Any], options: "MeasureOptions | None" = None) -> MeasureContext:
+    """A context of inputs at hand (``prediction_sets``' or ``save_measure_inputs``'): for
+    ``evaluate.evaluate_point`` outside a sweep (it sets the truth)."""
+    return MeasureContext(grid, None, None, inputs, (options or MeasureOptions()).by_family())
 
 
 def forget_contexts(directories) -> None:

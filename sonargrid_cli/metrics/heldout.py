@@ -56,6 +56,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
+from ..geometry.cone import _cone_cells
 from ._validate import MetricInputError, as_grid
 from .ranking import LL_CLIP, balanced_ll, balanced_ll_many, roc_auc, weighted_auc_many
 
@@ -233,34 +234,76 @@ def n_range_bins(max_range: float) -> int:
     return max(int(math.ceil(max_range - 1e-9)), 1)
 
 
+@njit(cache=True, nogil=True)
+def _forward_rows(cx, cy, heading, n_bins, cone_deg, nx, ny):
+    """Per reading, the cone's cells with centre distance r < n_bins[k], counting-sorted by bin
+    floor(r) (cells of one bin in the cone kernel's row order): offsets, cell, bin."""
+    from_cone = _cone_cells  # geometry.cone's kernel: the cells whose centres lie within the reach and cone
+    n = cx.size
+    widest = 16
+    for k in range(n):
+        side = 2 * n_bins[k] + 3
+        widest = max(widest, side * side)
+    scratch_cell = np.empty(widest, dtype=np.int32)
+    scratch_r = np.empty(widest)
+    scratch_alpha = np.empty(widest)
+    counts = np.zeros(int(n_bins.max()) + 2 if n else 2, dtype=np.int64)
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    capacity = 1024
+    for k in range(n):
+        capacity += int(math.radians(cone_deg) * n_bins[k] * n_bins[k] + 4.0 * n_bins[k]) + 8
+    cell = np.empty(capacity, dtype=np.int32)
+    bins = np.empty(capacity, dtype=np.int32)
+    for k in range(n):
+        m = from_cone(cx[k], cy[k], heading[k], float(n_bins[k]), cone_deg, nx, ny, scratch_cell, scratch_r,
+                      scratch_alpha, 0)
+        nb = n_bins[k]
+        counts[:nb + 1] = 0
+        kept = 0
+        for i in range(m):
+            b = int(math.floor(scratch_r[i]))
+            if b < nb:
+                counts[b + 1] += 1
+                kept += 1
+        a = offsets[k]
+        if a + kept > cell.size:
+            size = max(a + kept, cell.size + cell.size // 2)
+            grown_cell = np.empty(size, dtype=np.int32)
+            grown_bins = np.empty(size, dtype=np.int32)
+            grown_cell[:a] = cell[:a]
+            grown_bins[:a] = bins[:a]
+            cell, bins = grown_cell, grown_bins
+        for b in range(nb):
+            counts[b + 1] += counts[b]
+        for i in range(m):
+            b = int(math.floor(scratch_r[i]))
+            if b < nb:
+                j = a + counts[b]
+                cell[j] = scratch_cell[i]
+                bins[j] = b
+                counts[b] += 1
+        offsets[k + 1] = a + kept
+    total = offsets[n]
+    return offsets, cell[:total].copy(), bins[:total].copy()
+
+
 def forward_bins(cx, cy, heading, s, no_echo, max_range: float, cone_deg: float, nx: int, ny: int):
     """The forward model's bins of every reading: ``(offsets, cell, bin, n_bins, echo)``.
 
     Reading k's rows ``offsets[k]:offsets[k + 1]`` are its cone's cells (centre within
-    ``cone_deg`` of the axis) with their bin ``floor(r)``, in ascending bin order; only
-    the bins the reading's likelihood needs are kept: ``n_bins[k] = floor(s) + 1`` for an
-    echo (its bin is the last), all :func:`n_range_bins` for a no-echo reading
-    (``echo[k]`` False).
+    ``cone_deg`` of the axis, as ``geometry.cone`` decides it) with their bin ``floor(r)``,
+    in ascending bin order; only the bins the reading's likelihood needs are kept:
+    ``n_bins[k] = floor(s) + 1`` for an echo (its bin is the last), all
+    :func:`n_range_bins` for a no-echo reading (``echo[k]`` False).
     """
-    from ..geometry.cone import build_cone_table
-
     total_bins = n_range_bins(max_range)
     s = np.asarray(s, dtype=np.float64)
     echo = ~np.asarray(no_echo, dtype=bool)
     n_bins = np.where(echo, np.minimum(np.floor(s).astype(np.int64) + 1, total_bins), total_bins).astype(np.int32)
-    reach = n_bins.astype(np.float64)  # rows with r <= n_bins: those of bin n_bins are dropped below
-    offsets, cell, r, _ = build_cone_table(
+    offsets, cell, bins = _forward_rows(
         np.ascontiguousarray(cx, dtype=np.float64), np.ascontiguousarray(cy, dtype=np.float64),
-        np.ascontiguousarray(heading, dtype=np.float64), np.ascontiguousarray(reach), float(cone_deg),
-        int(nx), int(ny))
-    reading = np.repeat(np.arange(len(s)), np.diff(offsets))
-    bins = np.floor(r).astype(np.int32)
-    keep = bins < n_bins[reading]
-    order = np.lexsort((bins[keep], reading[keep]))  # by reading, then bin (stable)
-    cell, bins, reading = cell[keep][order], bins[keep][order], reading[keep][order]
-    new_offsets = np.zeros(len(s) + 1, dtype=np.int64)
-    np.cumsum(np.bincount(reading, minlength=len(s)), out=new_offsets[1:])
-    return new_offsets, np.ascontiguousarray(cell, dtype=np.int32), np.ascontiguousarray(bins), n_bins, echo
+        np.ascontiguousarray(heading, dtype=np.float64), n_bins, float(cone_deg), int(nx), int(ny))
+    return offsets, cell, bins, n_bins, echo
 
 
 # ------------------------------------------------------------------ the prepared sets of readings
@@ -307,8 +350,8 @@ class PredictionSet:
         bo, bc, b, nb, echo = forward_bins(cx, cy, heading, s, no_echo, max_range, cone_deg, nx, ny)
         n_cells = int(nx) * int(ny)
         sample_part = np.repeat(part, np.diff(so))
-        counts = np.zeros((parts, 2, n_cells))
-        np.add.at(counts, (sample_part, np.where(occ, 0, 1), sc), 1.0)
+        flat = (sample_part * 2 + np.where(occ, 0, 1)) * n_cells + sc
+        counts = np.bincount(flat, minlength=parts * 2 * n_cells).astype(np.float64).reshape(parts, 2, n_cells)
         used = np.flatnonzero(counts.sum(axis=(0, 1)) > 0).astype(np.int32)
         return cls(n_cells, int(parts), n_range_bins(max_range), float(cone_deg), so, sc, occ, part, bo, bc, b,
                    nb, echo, used, np.ascontiguousarray(counts[:, :, used]))
@@ -434,16 +477,16 @@ def _forward_ll_many(maps_t, readings, offsets, cells, bins, n_bins, echo, rule,
                 for m in range(k_maps):
                     q[m] = 0.0
             while row < end and bins[row] == b:
-                c = cells[row]
+                values = maps_t[cells[row]]  # the cell's K values, contiguous: a vector loop
                 if rule == 0:
                     for m in range(k_maps):
-                        q[m] *= 1.0 - maps_t[c, m]
+                        q[m] *= 1.0 - values[m]
                 elif rule == 1:
                     for m in range(k_maps):
-                        q[m] = max(q[m], maps_t[c, m])
+                        q[m] = max(q[m], values[m])
                 else:
                     for m in range(k_maps):
-                        q[m] += maps_t[c, m]
+                        q[m] += values[m]
                 n_in += 1
                 row += 1
             if n_in == 0:

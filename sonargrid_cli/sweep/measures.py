@@ -25,9 +25,11 @@ the truth split into ``occupied`` / ``observable``, the loaded inputs by directo
 (``ctx.inputs["task_b"]`` is a dict of the arrays above, memory-mapped), and the families'
 options (``ctx.options["heldout"]`` a ``HeldoutOptions``).
 
-To add a family (localisation, navigation): its columns in ``RESULT_COLUMNS``, a preparer in
-:data:`PREPARERS` if it needs new arrays, its options (defaults in its own module) in
-``MeasureOptions``, and a ``Family`` in :data:`FAMILIES`. E.g. localisation: ``needs="b"``,
+To add a family (localisation, navigation): its columns in ``RESULT_COLUMNS`` (with their
+``needs``), its arrays in :func:`save_measure_inputs` and :data:`INPUT_DIRS` if it needs new
+ones (the two below need none: ``task_b`` and the truth are there), its options (defaults in
+its own module) as a field of :class:`MeasureOptions` (and a key of the config's ``metrics``
+section), and a ``Family`` in :data:`FAMILIES`. E.g. localisation: ``needs="b"``,
 ``many = lambda ctx, maps, parts: localisation_scores(maps, ctx.grid, t["odometry"],
 t["true_poses"], t["sonar"], t["range_mm"], t["mounts"], ctx.task_meta["max_range_mm"],
 ctx.options["localisation"])`` with ``t = ctx.inputs["task_b"]``; navigation: ``needs="truth"``,

@@ -384,11 +384,16 @@ class PredictionSet:
 
 # ------------------------------------------------------------------ per map: the readable definitions
 
+def _rows_of(offsets, readings: np.ndarray) -> np.ndarray:
+    """The row indices ``offsets[k]:offsets[k + 1]`` of every reading k of ``readings``, in order."""
+    offsets = np.asarray(offsets)
+    starts, lengths = offsets[readings], offsets[readings + 1] - offsets[readings]
+    first = np.cumsum(lengths) - lengths  # each reading's first position in the output
+    return (np.repeat(starts - first, lengths) + np.arange(int(lengths.sum()))).astype(np.int64)
+
+
 def _samples_of(pset: PredictionSet, readings: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    offsets = np.asarray(pset.sample_offsets)
-    idx = np.concatenate([np.arange(offsets[k], offsets[k + 1]) for k in readings]) if len(readings) else \
-        np.zeros(0, dtype=np.int64)
-    idx = idx.astype(np.int64)
+    idx = _rows_of(pset.sample_offsets, np.asarray(readings, dtype=np.int64))
     return np.asarray(pset.sample_cell)[idx], np.asarray(pset.sample_occupied)[idx]
 
 

@@ -235,7 +235,13 @@ def _heldout_many(ctx, maps, parts):
 def _heldout_one(ctx, p, parts):
     pset, opts = ctx.inputs["heldout_b"], ctx.options["heldout"]
     auc, ll = heldout.heldout_scores(p, pset)
-    return {"heldout_auc": auc, "heldout_ll": ll, "forward_ll": heldout.forward_ll(p, pset, opts)}
+    return {"heldout_auc": auc, "heldout_ll": ll, "forward_ll": _forward_one(p, pset, opts)}
+
+
+def _forward_one(p, pset, opts, part=None) -> float:
+    """One map's forward_ll by the compiled pass (K = 1): the readable ``heldout.forward_ll``, a
+    Python loop over the readings' bins, would take seconds per point (it is the tests' reference)."""
+    return float(heldout.forward_ll_many(np.asarray(p)[None], pset, opts, part=part)[0])
 
 
 def _halves_many(ctx, maps, parts):
@@ -251,7 +257,7 @@ def _halves_one(ctx, p, parts):
     pset, opts = ctx.inputs["heldout_halves"], ctx.options["heldout"]
     even, odd = parts
     auc = (heldout.heldout_scores(even, pset, part=1)[0] + heldout.heldout_scores(odd, pset, part=0)[0]) / 2.0
-    ll = (heldout.forward_ll(even, pset, opts, part=1) + heldout.forward_ll(odd, pset, opts, part=0)) / 2.0
+    ll = (_forward_one(even, pset, opts, part=1) + _forward_one(odd, pset, opts, part=0)) / 2.0
     return {"heldout_halves_auc": auc, "forward_halves_ll": ll}
 
 

@@ -12,7 +12,6 @@ import pytest
 
 from sonargrid_cli.errors import InputError
 from sonargrid_cli.geometry import sensor_readings
-from sonargrid_cli.geometry.se2 import compose
 from sonargrid_cli.logs import SonarLog
 from sonargrid_cli.metrics.heldout import HeldoutOptions, PredictionSet
 from sonargrid_cli.sweep import load_config
@@ -30,11 +29,13 @@ def test_a_pose_of_b_mapped_into_a_frame_and_back():
     bx, by, bth = to_frame(ax, ay, ath, start_a, start_b, 1000.0)
     np.testing.assert_allclose(np.c_[bx, by], np.c_[x, y], atol=1e-9)
     np.testing.assert_allclose(((bth - th + 180) % 360) - 180, 0, atol=1e-9)
-    # against the scalar frame algebra: world = start_b + pose, a's frame = inverse(start_a) + world
+    # the same world point both ways, in complex numbers: start + e^(i th_start) * position
+    def world(start, px, py):
+        return complex(start[0] * 1000, start[1] * 1000) + np.exp(1j * math.radians(start[2])) * complex(px, py)
+
     for i in range(5):
-        world = compose((start_b[0] * 1000, start_b[1] * 1000, start_b[2]), (x[i], y[i], th[i]))
-        got = compose((start_a[0] * 1000, start_a[1] * 1000, start_a[2]), (ax[i], ay[i], ath[i]))
-        assert got == pytest.approx(world, abs=1e-6)
+        assert abs(world(start_a, ax[i], ay[i]) - world(start_b, x[i], y[i])) < 1e-6
+        assert ((ath[i] + start_a[2]) - (th[i] + start_b[2]) + 180.0) % 360.0 == pytest.approx(180.0)
 
 
 def test_known_frame_change():

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import yaml
+from machine import print_machine  # noqa: E402  (benchmarks/machine.py)
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -191,7 +192,9 @@ def plot(levels: list[Level], path: Path, title: str) -> None:
     plt.close(fig)
 
 
+
 def main() -> None:
+    print_machine()
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="a reduced run (about a minute) to check the script")
     parser.add_argument("--jobs", type=int, default=2, help="workers per sweep (default 2)")

@@ -9,9 +9,12 @@ from sonargrid_cli.resources import CONFIGS_DIR
 from sonargrid_cli.formats.drive import load_drive
 from sonargrid_cli.sim.experiment import simulate_run
 from sonargrid_cli.formats.world import load_world
+from machine import print_machine  # noqa: E402  (benchmarks/machine.py)
+
 
 
 def main() -> None:
+    print_machine()
     world = load_world(CONFIGS_DIR / "worlds" / "paper-room.yaml")
     drive = load_drive(CONFIGS_DIR / "drives" / "uturn.yaml")
     robot = load_robot("amigo-sh")

@@ -62,21 +62,10 @@ from sonargrid_cli.models import make_model  # noqa: E402
 from sonargrid_cli.sweep import load_config  # noqa: E402
 from sonargrid_cli.sweep.prepare import prepare  # noqa: E402
 
+from machine import cpu_description  # noqa: E402
+
 SWEEP_MAPS = 1440
 CORES = 2
-
-
-def cpu_description() -> str:
-    model, avx512 = "unknown", False
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name") and model == "unknown":
-                model = line.split(":", 1)[1].strip()
-            if line.startswith("flags"):
-                avx512 |= "avx512f" in line.split()
-    except OSError:
-        pass
-    return f"{model}; avx512f {'present' if avx512 else 'absent'} (vector width {512 if avx512 else 256} bits)"
 
 
 def timed(function, *args, **kwargs):

@@ -14,7 +14,7 @@ they write the same rows.
 Frame joins: when the robot's odometry starts again at 0 (it restarted while the link
 was down: the first SIP of a new connection is back at the origin, far from the last
 one), the decoder does not let the log jump. It composes the new odometry onto the
-last pose (:func:`~sonargrid_cli.geometry.se2.compose`), so the log stays in one
+last pose (:func:`~sonargrid_cli.se2.compose`), so the log stays in one
 frame, and reports a :class:`FrameJoin`; so does a decoder that continues a log
 (``base_pose``, for ``--append``).
 """

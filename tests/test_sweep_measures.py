@@ -13,7 +13,7 @@ import pytest
 from sonargrid_cli.errors import InputError
 from sonargrid_cli.geometry import sensor_readings
 from sonargrid_cli.logs import SonarLog
-from sonargrid_cli.metrics.heldout import HeldoutOptions, PredictionSet
+from sonargrid_cli.metrics.heldout import HeldoutOptions
 from sonargrid_cli.sweep import load_config
 from sonargrid_cli.sweep.measures import MeasureOptions, load_inputs, prediction_sets, task_inputs, to_frame
 from sonargrid_cli.sweep.prepare import prepare

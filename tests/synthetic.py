@@ -29,8 +29,9 @@ def axis_range_mm(x, y, heading, room=ROOM, max_mm=5000.0):
     return min(min(ts) * 1000.0, max_mm)
 
 
-def room_log(path, n_steps=60, seed=0, noise_mm=5.0):
-    """The robot drives along x from 0 to 2 m, firing six sonars in turn."""
+def room_log(path, n_steps=60, seed=0, noise_mm=5.0, true_poses=False):
+    """The robot drives along x from 0 to 2 m, firing six sonars in turn; with ``true_poses`` the
+    log also holds them (a simulated log's columns; the odometry is exact here)."""
     rng = np.random.default_rng(seed)
     rows = []
     for k in range(n_steps):
@@ -42,6 +43,8 @@ def room_log(path, n_steps=60, seed=0, noise_mm=5.0):
         r = min(5000.0, round(r + rng.normal(0, noise_mm)))
         rows.append((0.04 * (k + 1), x_mm, 0.0, 0.0, sonar, r))
     frame = pd.DataFrame(rows, columns=["t_s", "x_mm", "y_mm", "th_deg", "sonar", "range_mm"])
+    if true_poses:
+        frame = frame.assign(true_x_mm=frame["x_mm"], true_y_mm=frame["y_mm"], true_th_deg=frame["th_deg"])
     header = {"sonargrid-log": 1, "robot": "amigo-sh", "sonars": MOUNTS, "max_range_mm": 5000,
               "source": "tests.synthetic", "start_pose": [0.0, 0.0, 0.0]}
     write_log(path, header, frame)

@@ -29,7 +29,8 @@ def _task(tmp_path, keys, inputs, config, order):
 
 @pytest.mark.parametrize("fusion", ["bayes", "dempster-shafer"])
 def test_batched_rows_equal_the_per_set_rows_on_every_column(tmp_path, fusion):
-    config = load_config(make_config(tmp_path, p5="[6, 15, 40]", steps=40, extra=f"fusion: {fusion}\n"))
+    config = load_config(make_config(tmp_path, p5="[6, 15, 40]", steps=40, extra=f"fusion: {fusion}\n",
+                                     true_poses=True))
     inputs = prepare(config, table_dir=tmp_path / "tables")
     order = batch_order(list(inputs.points.index), inputs.points, inputs.labels)
     # extents batch together, the widest cone (the longest tasks) first
@@ -42,9 +43,10 @@ def test_batched_rows_equal_the_per_set_rows_on_every_column(tmp_path, fusion):
     assert list(got.columns) == list(want.columns) and len(got) == 24
     assert got["error"].isna().all() and set(got["fusion"]) == {fusion}
     new = ["heldout_halves_auc", "forward_halves_ll", "heldout_auc", "heldout_ll", "forward_ll", "truth_auc",
-           "truth_ll"]
+           "truth_ll", "loc_rms_mm", "loc_p95_mm", "loc_heading_deg", "nav_success"]
     assert got[new].notna().all().all() and (got[["heldout_auc", "truth_auc"]] > 0.5).all().all()
     assert got[new].nunique().min() > 1  # the maps differ, and so do their scores
+    assert got["loc_odometry_rms_mm"].nunique() == 1  # the degraded odometry is the same for every map
     if fusion == "dempster-shafer":  # the rule's own columns, batched too
         assert got["ds_total_conflict"].notna().all() and got["vsdns"].isna().all()
     for name in want.columns:

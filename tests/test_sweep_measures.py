@@ -126,3 +126,42 @@ def test_heldout_options_parsed_with_defaults(tmp_path):
     assert cfg.metrics.measure_options().heldout == cfg.metrics.heldout
     path.write_text(textwrap.dedent(BASE).lstrip("\n").replace("  heldout:\n", "  bins: 14\n"))
     assert load_config(path, check_files=False).metrics.heldout == HeldoutOptions()
+
+
+TASK_BASE = BASE.replace("  heldout:\n", "")
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("  localisation: {particles: 0}\n", "sweep.yaml:9: metrics.localisation.particles: particles must be >= 1"),
+    ("  localisation: {particle: 10}\n",
+     "sweep.yaml:9: metrics.localisation.particle: unknown metrics.localisation key 'particle' "
+     "(did you mean 'particles'?)"),
+    ("  navigation: {pairs: x}\n", "sweep.yaml:9: metrics.navigation.pairs: must be a number"),
+    ("  navigation: {robot_radius_mm: -5}\n", "sweep.yaml:9: metrics.navigation.robot_radius_mm: robot_radius_mm"),
+])
+def test_task_truth_option_errors_name_file_line_and_key(tmp_path, text, fragment):
+    path = tmp_path / "sweep.yaml"
+    path.write_text(textwrap.dedent(TASK_BASE).lstrip("\n") + text)
+    with pytest.raises(InputError) as info:
+        load_config(path, check_files=False)
+    assert fragment in str(info.value), str(info.value)
+
+
+def test_task_truth_options_reach_the_workers_and_the_run_config(tmp_path):
+    from sonargrid_cli.metrics.localisation import LocalisationOptions
+    from sonargrid_cli.metrics.navigation import NavigationOptions
+
+    path = tmp_path / "sweep.yaml"
+    path.write_text(textwrap.dedent(TASK_BASE).lstrip("\n")
+                    + "  localisation: {particles: 40, seed: 3}\n  navigation: {pairs: 10}\n")
+    cfg = load_config(path, check_files=False)
+    options = cfg.metrics.measure_options()
+    assert options.localisation == LocalisationOptions(particles=40, seed=3)
+    assert options.navigation == NavigationOptions(pairs=10)
+    written = cfg.to_dict()["metrics"]
+    assert written["localisation"]["particles"] == 40 and written["navigation"]["pairs"] == 10
+    again = tmp_path / "again.yaml"  # a run's config.yaml is read back as a config
+    import yaml
+
+    again.write_text(yaml.safe_dump({**cfg.to_dict(), "name": "t"}))
+    assert load_config(again, check_files=False).metrics.measure_options() == options

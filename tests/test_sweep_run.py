@@ -26,9 +26,9 @@ METRIC_COLUMNS = ["vsdns", "noise_total", "noise_mean", "agree_positive", "agree
                   "entropy", "half_agreement", "known_cells", "map_score", "baron", "occupied_f1"]
 
 
-def make_config(directory: Path, p5="[6, 15, 40]", p2="[0.05, 0.2]", extra="", steps=80) -> Path:
-    room_log(directory / "a.sonarlog", steps, seed=1)
-    room_log(directory / "b.sonarlog", steps, seed=2)
+def make_config(directory: Path, p5="[6, 15, 40]", p2="[0.05, 0.2]", extra="", steps=80, true_poses=False) -> Path:
+    room_log(directory / "a.sonarlog", steps, seed=1, true_poses=true_poses)
+    room_log(directory / "b.sonarlog", steps, seed=2, true_poses=true_poses)
     (directory / "room.yaml").write_text(ROOM_WORLD)
     path = directory / "sweep.yaml"
     path.write_text(f"""name: t

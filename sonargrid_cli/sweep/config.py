@@ -86,8 +86,10 @@ from ..fusion import rules as _rules
 from ..geometry.grid import MAX_CELLS
 from ..models import registry as _registry
 from ..metrics.heldout import BIN_RULES, HeldoutOptions
+from ..metrics.localisation import LocalisationOptions
+from ..metrics.navigation import NavigationOptions
 from ..models.registry import Constraint
-from ..yamlfile import YamlDocument, load_yaml
+from ..yamlfile import YamlDocument, dotted, load_yaml
 
 __all__ = [
     "MODELS",
@@ -123,7 +125,7 @@ TOP_KEYS = (
 RUN_KEYS = ("model", "fusion", "parameters")
 LOG_KEYS = ("a", "b")
 GRID_KEYS = ("resolution", "size", "origin")
-METRIC_KEYS = ("threshold", "window", "bins", "heldout")
+METRIC_KEYS = ("threshold", "window", "bins", "heldout", "localisation", "navigation")
 RANGE_KEYS = ("min", "max", "step")
 MAX_RANGE_POLICIES = ("drop", "free")
 BACKENDS = ("threads", "loky", "dask")
@@ -206,12 +208,14 @@ class MetricsSpec:
     window: tuple[int, int] = (3, 3)
     bins: int = 14
     heldout: HeldoutOptions = field(default_factory=HeldoutOptions)  # defaults: metrics.heldout
+    localisation: LocalisationOptions = field(default_factory=LocalisationOptions)  # metrics.localisation
+    navigation: NavigationOptions = field(default_factory=NavigationOptions)  # metrics.navigation
 
     def measure_options(self):
         """The measure families' options, as the workers take them (``measures.MeasureOptions``)."""
         from .measures import MeasureOptions
 
-        return MeasureOptions(heldout=self.heldout)
+        return MeasureOptions(heldout=self.heldout, localisation=self.localisation, navigation=self.navigation)
 
     def __post_init__(self) -> None:
         if not 0 < self.threshold < 1:
@@ -353,6 +357,8 @@ class SweepConfig:
                 "window": list(self.metrics.window),
                 "bins": self.metrics.bins,
                 "heldout": self.metrics.heldout.to_dict(),
+                "localisation": _scalar_options(self.metrics.localisation),
+                "navigation": _scalar_options(self.metrics.navigation),
             },
             "truth": None if self.truth is None else str(self.truth),
             "jobs": self.jobs,
@@ -422,6 +428,35 @@ def _parse_heldout(ctx: _Ctx, key: Key, v: Any) -> HeldoutOptions:
     if problem is not None:
         raise ctx.error((*key, problem[0]), problem[1])
     return HeldoutOptions(**options)
+
+
+def _scalar_options(options) -> dict:
+    """A task-truth family's options that a config may set: its numbers (defaults in its module)."""
+    from dataclasses import fields
+
+    return {f.name: getattr(options, f.name) for f in fields(options)
+            if isinstance(getattr(options, f.name), (int, float)) and not isinstance(getattr(options, f.name), bool)}
+
+
+def _parse_scalar_options(ctx: _Ctx, key: Key, v: Any, cls):
+    """``metrics.localisation`` / ``metrics.navigation``: numbers overriding the family's defaults
+    (``metrics/localisation.py``, ``metrics/navigation.py``), checked by the options' own class."""
+    if v is None:
+        return cls()
+    raw = _mapping(ctx, key, v)
+    allowed = tuple(_scalar_options(cls()))
+    _check_keys(ctx, key, raw, allowed, f"{dotted(key)} key")
+    defaults = _scalar_options(cls())
+    values = {}
+    for name, value in raw.items():
+        number = _number(ctx, (*key, name), value)
+        values[name] = int(number) if isinstance(defaults[name], int) and float(number).is_integer() else number
+    try:
+        return cls(**values)
+    except (ValueError, ParameterError) as exc:  # the options' own check names the field first
+        reason = str(exc)
+        field_name = reason.split(" ", 1)[0]
+        raise ctx.error((*key, field_name) if field_name in defaults else key, reason) from None
 
 
 def check_scheduler(value: Any) -> str:
@@ -845,7 +880,11 @@ def parse_config(
     if mraw.get("bins") is not None:
         bins = _bounded(ctx, ("metrics", "bins"), _integer(ctx, ("metrics", "bins"), mraw["bins"]), 1, MAX_BINS)
     heldout = _parse_heldout(ctx, ("metrics", "heldout"), mraw.get("heldout"))
-    metrics = MetricsSpec(threshold=threshold, window=window, bins=bins, heldout=heldout)
+    localisation = _parse_scalar_options(ctx, ("metrics", "localisation"), mraw.get("localisation"),
+                                         LocalisationOptions)
+    navigation = _parse_scalar_options(ctx, ("metrics", "navigation"), mraw.get("navigation"), NavigationOptions)
+    metrics = MetricsSpec(threshold=threshold, window=window, bins=bins, heldout=heldout,
+                          localisation=localisation, navigation=navigation)
 
     # truth
     truth = None

@@ -86,6 +86,16 @@ RESULT_COLUMNS: tuple[Column, ...] = (
            "under map a"),
     Column("forward_ll", "float64", "b", "mean log-likelihood (nats) per reading of log b's ranges under a cone "
            "forward model on map a (Thrun 2003; metrics.heldout)"),
+    Column("loc_rms_mm", "float64", "b", "Monte Carlo localisation of log b in map a, its odometry degraded "
+           "(metrics.localisation): RMS position error against log b's true poses, mm; NaN for a log without them"),
+    Column("loc_p95_mm", "float64", "b", "the same: 95th percentile of the position error, mm"),
+    Column("loc_heading_deg", "float64", "b", "the same: mean absolute heading error, degrees"),
+    Column("loc_lost", "float64", "b", "the same: share of the filter's updates with the error above 0.5 m"),
+    Column("loc_odometry_rms_mm", "float64", "b", "RMS error of log b's degraded odometry alone, mm: the "
+           "baseline a useless map reaches (the same for every map)"),
+    Column("loc_global_converge_s", "float64", "b", "global localisation (particles over the truth's observable "
+           "free cells): seconds until the error stays below 0.5 m; the horizon (metrics.localisation.global_horizon_s) "
+           "if never within it"),
     Column("map_score", "float64", "truth", "Martin-Moravec map score of map a over the observable cells"),
     Column("map_score_all", "float64", "truth", "the same over every cell (0.1's score: rewards painting the unseen)"),
     Column("baron", "float64", "truth", "Baron's cross-correlation of map a and the true map, observable cells"),
@@ -95,6 +105,15 @@ RESULT_COLUMNS: tuple[Column, ...] = (
            "ties half"),
     Column("truth_ll", "float64", "truth", "class-balanced mean log-likelihood (nats) of the truth under map a, "
            "observable cells"),
+    Column("nav_success", "float64", "truth", "navigation (metrics.navigation): share of the truth's start-goal "
+           "pairs for which map a gives a path collision-free in the truth (unknown cells traversable)"),
+    Column("nav_collisions", "float64", "truth", "the same: share of pairs whose planned path collides in the truth"),
+    Column("nav_length_ratio", "float64", "truth", "the same: mean planned / true shortest path length over the "
+           "successful pairs"),
+    Column("nav_success_unknown_blocked", "float64", "truth", "nav_success with unknown cells not traversable"),
+    Column("nav_collisions_unknown_blocked", "float64", "truth", "nav_collisions with unknown cells not traversable"),
+    Column("nav_length_ratio_unknown_blocked", "float64", "truth", "nav_length_ratio with unknown cells not "
+           "traversable"),
     Column("build_ms", "float64", "", "time to build the maps and compute the measures, ms"),
     Column("error", "object", "", "None, or why the point failed"),
 )

@@ -49,6 +49,8 @@ import numpy as np
 from ..geometry import Grid
 from ..metrics import heldout
 from ..metrics.heldout import HeldoutOptions, PredictionSet
+from ..metrics.localisation import LOCALISATION_COLUMNS, LocalisationOptions
+from ..metrics.navigation import NAVIGATION_COLUMNS, NavigationOptions
 
 __all__ = ["Family", "FAMILIES", "MeasureContext", "save_measure_inputs", "task_inputs", "to_frame",
            "load_context", "forget_contexts", "INPUT_DIRS", "prediction_sets",
@@ -186,12 +188,15 @@ def load_inputs(directory: str | Path) -> dict[str, Any]:
 
 @dataclass(frozen=True)
 class MeasureOptions:
-    """The families' options, each family's defaults in its own module (``metrics.heldout``)."""
+    """The families' options, each family's defaults in its own module (``metrics.heldout``,
+    ``metrics.localisation``, ``metrics.navigation``)."""
 
     heldout: HeldoutOptions = field(default_factory=HeldoutOptions)
+    localisation: LocalisationOptions = field(default_factory=LocalisationOptions)
+    navigation: NavigationOptions = field(default_factory=NavigationOptions)
 
     def by_family(self) -> dict[str, Any]:
-        return {"heldout": self.heldout}
+        return {"heldout": self.heldout, "localisation": self.localisation, "navigation": self.navigation}
 
 
 # ------------------------------------------------------------------ scoring
@@ -267,11 +272,45 @@ def _halves_one(ctx, p, parts):
     return {"heldout_halves_auc": auc, "forward_halves_ll": ll}
 
 
+def _localisation_many(ctx, maps, parts):
+    """Monte Carlo localisation of log b in each map a (``metrics.localisation``): NaN where log b
+    has no true poses to judge it by (a real log), or none were prepared."""
+    from ..metrics.localisation import localisation_scores
+
+    arrays, meta = ctx.inputs.get("task_b", (None, {"from_truth": False}))  # none prepared: no poses either
+    if not meta["from_truth"]:
+        return {name: np.full(len(maps), np.nan) for name in LOCALISATION_COLUMNS}
+    options = ctx.options["localisation"]
+    free = None if ctx.observable is None else ctx.observable & ~ctx.occupied  # the global particles' start
+    scores = localisation_scores(maps, ctx.grid, arrays["odometry"], arrays["true_poses"], arrays["sonar"],
+                                 arrays["range_mm"], arrays["mounts"], meta["max_range_mm"], options, free_mask=free)
+    # never found within the global filter's horizon: censored at the horizon (results hold finite values)
+    horizon = (options.global_horizon_s if options.global_horizon_s is not None
+               else len(arrays["sonar"]) * options.reading_period_s)
+    scores["loc_global_converge_s"] = np.where(np.isinf(scores["loc_global_converge_s"]), horizon,
+                                               scores["loc_global_converge_s"])
+    return scores
+
+
+def _navigation_many(ctx, maps, parts):
+    from ..metrics.navigation import navigation_scores
+
+    return navigation_scores(maps, ctx.occupied, ctx.observable, ctx.grid.resolution, ctx.options["navigation"])
+
+
+def _one_of(many):
+    """A family's per-map score as its batched one on a stack of one map (the batched kernels
+    are the only implementation the sweep runs; the readable references live in the tests)."""
+    return lambda ctx, p, parts: {k: float(v[0]) for k, v in many(ctx, np.asarray(p)[None], parts).items()}
+
+
 #: The families, in results-column order (their columns are in ``evaluate.RESULT_COLUMNS``).
 FAMILIES: tuple[Family, ...] = (
     Family("halves", "", ("heldout_halves_auc", "forward_halves_ll"), _halves_many, _halves_one),
     Family("heldout", "b", ("heldout_auc", "heldout_ll", "forward_ll"), _heldout_many, _heldout_one),
+    Family("localisation", "b", LOCALISATION_COLUMNS, _localisation_many, _one_of(_localisation_many)),
     Family("truth_rank", "truth", ("truth_auc", "truth_ll"), _truth_many, _truth_one),
+    Family("navigation", "truth", NAVIGATION_COLUMNS, _navigation_many, _one_of(_navigation_many)),
 )
 
 

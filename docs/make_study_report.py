@@ -2,6 +2,7 @@
 
     python docs/make_study_report.py          # runs (or resumes) `sonargrid study` into runs/study
     python docs/make_study_report.py --new    # starts the study over
+    python docs/make_study_report.py --config configs/study-calibrated.yaml   # -> docs/study-calibrated/
 
 The study's own files are copied here (verdict.md, measures.csv, cases.csv, picks.png)
 and README.md is written around verdict.md with the wall time this script measured
@@ -27,12 +28,18 @@ CONFIG = ROOT / "configs" / "study.yaml"
 RUN = ROOT / "runs" / "study"
 OUT = ROOT / "docs" / "study"
 FILES = ("verdict.md", "measures.csv", "cases.csv", "picks.png")
+TASK_FILES = ("task.csv", "task_cases.csv")  # where the results hold the task truth
 
 
 def main(argv=None) -> int:
+    global CONFIG, RUN, OUT
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--new", action="store_true", help="start the study over")
+    parser.add_argument("--config", type=Path, default=CONFIG, help="the study config (default configs/study.yaml)")
     args = parser.parse_args(argv)
+    CONFIG = args.config.resolve()
+    if CONFIG != ROOT / "configs" / "study.yaml":  # another study: its own run and docs folder
+        RUN, OUT = ROOT / "runs" / CONFIG.stem, ROOT / "docs" / CONFIG.stem
     os.chdir(ROOT)
     cmd = [sys.executable, "-m", "sonargrid_cli", "study", str(CONFIG.relative_to(ROOT)),
            "--out", str(RUN.relative_to(ROOT)), "--quiet", *(["--new"] if args.new else [])]
@@ -42,17 +49,18 @@ def main(argv=None) -> int:
         sys.exit("make_study_report: the study failed")
     wall = time.perf_counter() - start
     OUT.mkdir(parents=True, exist_ok=True)
-    for name in FILES:
+    for name in FILES + tuple(n for n in TASK_FILES if (RUN / n).exists()):
         shutil.copy2(RUN / name, OUT / name)
     verdict = (RUN / "verdict.md").read_text()
     seconds = json.loads((RUN / "study.json").read_text()).get("case_seconds") or {}
     simulation = seconds.pop(SIMULATION, 0.0)  # the runs of every case, simulated at once
     readme = "\n".join([
-        "# The cross-world study: does a ground-free measure find good maps everywhere?",
+        f"# The cross-world study{'' if CONFIG.stem == 'study' else ' (' + CONFIG.stem + ')'}: "
+        "does a ground-free measure find good maps everywhere?",
         "",
         "<!-- Written by `python docs/make_study_report.py`; do not edit by hand, rerun it. -->",
         "",
-        f"`sonargrid study configs/study.yaml`: the paper's 1440-point sweep in every world of the study, "
+        f"`sonargrid study {CONFIG.relative_to(ROOT)}`: the paper's 1440-point sweep in every world of the study, "
         f"three seeds each, two simulated runs per seed. Computing its {len(seconds)} cases took "
         f"{sum(seconds.values()) + simulation:.0f} s of wall time in all on {os.cpu_count()} cores "
         f"({simulation:.0f} s simulating the runs, all cases at once, and each case's sweep timed as it "
@@ -63,8 +71,10 @@ def main(argv=None) -> int:
         verdict,
         "![Each measure's pick in every case](picks.png)",
         "",
-        "Files: `measures.csv` (the table above), `cases.csv` (one row per case and measure, with the "
-        "Spearman against Baron's correlation and the occupied F1 too).",
+        "Files: `measures.csv` (the table against the map score), `cases.csv` (one row per case and measure, "
+        "with the Spearman against Baron's correlation and the occupied F1 too)"
+        + ("; `task.csv` (the tables against the task truth) and `task_cases.csv` (one row per case, task and "
+           "measure or static score)." if (RUN / "task.csv").exists() else "."),
         "",
     ])
     (OUT / "README.md").write_text(readme, encoding="utf-8")

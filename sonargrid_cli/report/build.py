@@ -303,6 +303,16 @@ class _Builder:
         if analysis is None:
             s.add(Text("The true map is not known for this run (its config names no world or truth raster), so "
                        "the ground-free measures cannot be checked here."))
+            rec = recommend(run.results, read_evidence())
+            if rec is not None:
+                self.summary["recommendation"] = {**rec, "params": self.source.params_of(rec["point"])}
+                s.add(Text(recommendation_text(rec), "verdict"))
+                post = self.map_or_note(s, "the recommended set", lambda: self.source.for_point(rec["point"]))
+                if post is not None:
+                    title = _wrap(f"{rec['label']}'s pick\n" + params_text(self.summary["recommendation"]["params"],
+                                                                             run.model), 44)
+                    s.add(Figure(figures_sweep.maps_figure([(title, post)], self.source.grid(),
+                                                           self.fig("recommended")), "The recommended set's map."))
             return s
         s.add(Text("Every map is scored against the true map with Martin and Moravec's map score (sum over cells "
                    "of 1 + log2(p·t + (1-p)·(1-t)); higher is better). Each ground-free measure is then judged by "

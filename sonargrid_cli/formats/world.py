@@ -20,13 +20,16 @@ Material keys and defaults (sonar-physics.md section 4): ``reflectivity`` R (1.0
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
+from pydantic import AfterValidator, BeforeValidator, Field, model_validator
 
 from ..geometry.grid import MAX_COORDINATE_M
 from ..se2 import in_frame
+from ..validation import Schema, fail, validate
 from ..yamlfile import YamlDocument, load_yaml
 from .sonar_params import params_with
 
@@ -99,73 +102,96 @@ class Wedge:
     edge_db: float
 
 
-_MATERIAL_KEYS = {f.name for f in fields(Material)}
-_WORLD_KEYS = {"name", "drive", "materials", "walls", "sonar"}
-_WALL_KEYS = {"from", "to", "points", "material", "name"}
+def _within(v: float) -> float:
+    if abs(v) > MAX_COORDINATE_M:
+        raise fail(f"{v:g} m is beyond {MAX_COORDINATE_M:g} m of the origin, the largest world")
+    return v
 
 
-def _number(value, key, doc: YamlDocument) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise doc.error(key, f"expected a number, got {value!r}")
-    if not math.isfinite(value):
-        raise doc.error(key, "must be finite")
-    return float(value)
+def _pair(value):
+    if not isinstance(value, list) or len(value) != 2:
+        raise fail(f"expected [x, y] in metres, got {value!r}")
+    return tuple(value)
 
 
-def _point(value, key, doc: YamlDocument) -> tuple[float, float]:
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise doc.error(key, f"expected [x, y] in metres, got {value!r}")
-    point = (_number(value[0], key + (0,), doc), _number(value[1], key + (1,), doc))
-    for j, v in enumerate(point):
-        if abs(v) > MAX_COORDINATE_M:
-            raise doc.error(key + (j,), f"{v:g} m is beyond {MAX_COORDINATE_M:g} m of the origin, "
-                            "the largest world")
-    return point
+Coordinate = Annotated[float, AfterValidator(_within)]
+Point = Annotated[tuple[Coordinate, Coordinate], BeforeValidator(_pair)]
 
 
-def _material(mdoc, key, doc: YamlDocument, base: Material = Material()) -> Material:
-    if not isinstance(mdoc, dict):
-        raise doc.error(key, "expected a mapping of material keys")
-    unknown = set(mdoc) - _MATERIAL_KEYS
-    if unknown:
-        raise doc.error(key + (sorted(unknown)[0],),
-                        f"unknown material key (known: {', '.join(sorted(_MATERIAL_KEYS))})")
-    values = {}
-    for name, value in mdoc.items():
-        at = key + (name,)
-        if name == "sonar_visible":
-            if not isinstance(value, bool):
-                raise doc.error(at, "expected true or false")
-            values[name] = value
-        elif name == "diffuse_db" and value is None:
-            values[name] = None
-        else:
-            values[name] = _number(value, at, doc)
-    reflectivity = values.get("reflectivity", base.reflectivity)
-    if not 0 < reflectivity <= 1:  # a reflection coefficient: a wall returns at most what it receives
-        raise doc.error(key + ("reflectivity",), f"must lie in (0, 1] (1.0 hard, 0.3 curtain; got {reflectivity:g})")
-    if values.get("roughness_mm", base.roughness_mm) < 0:
-        raise doc.error(key + ("roughness_mm",), "must be >= 0")
-    return replace(base, **values)
+def _reflectivity(r: float) -> float:
+    if not 0 < r <= 1:  # a reflection coefficient: a wall returns at most what it receives
+        raise fail(f"must lie in (0, 1] (1.0 hard, 0.3 curtain; got {r:g})")
+    return r
 
 
-def _unknown_key(mapping: dict, allowed: set, key, doc: YamlDocument, what: str) -> None:
-    unknown = sorted(set(mapping) - allowed, key=str)
-    if unknown:
-        raise doc.error(key + (unknown[0],), f"unknown {what} key (known: {', '.join(sorted(allowed))})")
+class MaterialSchema(Schema):
+    """A material's keys; unset ones keep :class:`Material`'s defaults."""
+
+    what: ClassVar[str] = "material"
+    reflectivity: Annotated[float, AfterValidator(_reflectivity)] = Material.reflectivity
+    roughness_mm: Annotated[float, Field(ge=0)] = Material.roughness_mm
+    diffuse_db: float | None = Material.diffuse_db
+    edge_db: float = Material.edge_db
+    sonar_visible: bool = Material.sonar_visible
+
+    def material(self) -> Material:
+        return Material(**self.model_dump())
 
 
-def _wall_points(wdoc, key, doc: YamlDocument) -> list[tuple[float, float]]:
-    if "points" in wdoc:
-        if "from" in wdoc or "to" in wdoc:
-            raise doc.error(key, "give either points or from/to, not both")
-        pts = wdoc["points"]
-        if not isinstance(pts, list) or len(pts) < 2:
-            raise doc.error(key + ("points",), "expected a list of two or more [x, y]")
-        return [_point(p, key + ("points", j), doc) for j, p in enumerate(pts)]
-    if "from" in wdoc and "to" in wdoc:
-        return [_point(wdoc["from"], key + ("from",), doc), _point(wdoc["to"], key + ("to",), doc)]
-    raise doc.error(key, "needs from and to, or points")
+class WallSchema(Schema):
+    what: ClassVar[str] = "wall"
+    from_: Point | None = Field(None, alias="from")
+    to: Point | None = None
+    points: Annotated[list[Point], Field(min_length=2)] | None = None
+    material: str | MaterialSchema = "paint"
+    name: Any = None
+
+    @model_validator(mode="after")
+    def _corners(self):
+        if self.points is not None and (self.from_ or self.to):
+            raise fail("give either points or from/to, not both")
+        if self.points is None and not (self.from_ and self.to):
+            raise fail("needs from and to, or points")
+        for j, (a, b) in enumerate(zip(self.corners, self.corners[1:])):
+            if math.dist(a, b) < MERGE_TOLERANCE_M:
+                raise fail(f"segment {j} has zero length")
+        return self
+
+    @property
+    def corners(self) -> list[tuple[float, float]]:
+        return self.points or [self.from_, self.to]
+
+
+def _drive_path(drive) -> str:
+    if not isinstance(drive, str) or not drive.strip():
+        raise fail(f"expected the path of a drive file, got {drive!r}")
+    return drive
+
+
+def _sonar(overrides: dict) -> dict:
+    params_with(overrides, error=lambda k, reason: fail(reason, *((k,) if k else ())))
+    return overrides
+
+
+class WorldSchema(Schema):
+    what: ClassVar[str] = "world"
+    name: Any = None
+    drive: Annotated[str, BeforeValidator(_drive_path)] | None = None
+    materials: dict[str, MaterialSchema] | None = None
+    walls: Annotated[list[WallSchema], Field(min_length=1)]
+    sonar: Annotated[dict, AfterValidator(_sonar)] | None = None
+
+    @model_validator(mode="after")
+    def _named_materials(self):
+        named = self.named()
+        for i, wall in enumerate(self.walls):
+            if isinstance(wall.material, str) and wall.material not in named:
+                raise fail(f"unknown material {wall.material!r} (defined: {', '.join(sorted(named))})",
+                           "walls", i, "material")
+        return self
+
+    def named(self) -> dict[str, Material]:
+        return MATERIALS | {name: m.material() for name, m in (self.materials or {}).items()}
 
 
 def world_from_dict(doc, path: str | Path | None = None) -> World:
@@ -175,52 +201,18 @@ def world_from_dict(doc, path: str | Path | None = None) -> World:
     """
     if not isinstance(doc, YamlDocument):
         doc = YamlDocument(path, doc)
-    path, data = doc.path, doc.data
-    if not isinstance(data, dict):
-        raise doc.error((), "a world file must be a YAML mapping")
-    _unknown_key(data, _WORLD_KEYS, (), doc, "world")
-    named = dict(MATERIALS)
-    mats = data.get("materials", {}) or {}
-    if not isinstance(mats, dict):
-        raise doc.error(("materials",), "expected a mapping of name -> material")
-    for name, mdoc in mats.items():
-        named[str(name)] = _material(mdoc, ("materials", name), doc)
-    raw_walls = data.get("walls")
-    if not isinstance(raw_walls, list) or not raw_walls:
-        raise doc.error(("walls",), "expected a non-empty list of walls")
-    walls: list[Wall] = []
-    for i, wdoc in enumerate(raw_walls):
-        key = ("walls", i)
-        if not isinstance(wdoc, dict):
-            raise doc.error(key, "expected a mapping with from/to or points")
-        _unknown_key(wdoc, _WALL_KEYS, key, doc, "wall")
-        mdoc = wdoc.get("material", "paint")
-        if isinstance(mdoc, str):
-            if mdoc not in named:
-                raise doc.error(key + ("material",),
-                                f"unknown material {mdoc!r} (defined: {', '.join(sorted(named))})")
-            material = named[mdoc]
-        else:
-            material = _material(mdoc, key + ("material",), doc)
-        pts = _wall_points(wdoc, key, doc)
-        for j, (a, b) in enumerate(zip(pts, pts[1:])):
-            if math.dist(a, b) < MERGE_TOLERANCE_M:
-                raise doc.error(key, f"segment {j} has zero length")
-            walls.append(Wall(a, b, material, f"walls[{i}]"))
-    overrides = data.get("sonar", {}) or {}
-    if not isinstance(overrides, dict):
-        raise doc.error(("sonar",), "expected a mapping of sonar parameters")
-    params_with(overrides, error=lambda k, reason: doc.error(("sonar",) + ((k,) if k else ()), reason))
-    drive = data.get("drive")
-    if drive is not None and (not isinstance(drive, str) or not drive.strip()):
-        raise doc.error(("drive",), f"expected the path of a drive file, got {drive!r}")
+    path, world = doc.path, validate(WorldSchema, doc)
+    named, walls = world.named(), []
+    for i, w in enumerate(world.walls):
+        material = named[w.material] if isinstance(w.material, str) else w.material.material()
+        walls += [Wall(a, b, material, f"walls[{i}]") for a, b in zip(w.corners, w.corners[1:])]
     base = Path(path).parent if path is not None else Path(".")
     return World(
         walls=tuple(walls),
-        name=str(data.get("name", Path(path).stem if path else "world")),
+        name=str(world.name if world.name is not None else Path(path).stem if path else "world"),
         path=None if path is None else str(path),
-        sonar_overrides=dict(overrides),
-        default_drive=None if drive is None else base / drive,
+        sonar_overrides=dict(world.sonar or {}),
+        default_drive=None if world.drive is None else base / world.drive,
     )
 
 

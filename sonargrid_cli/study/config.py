@@ -126,10 +126,13 @@ def _materials(doc: YamlDocument, value) -> dict:
     if not isinstance(value, dict) or not value:
         raise doc.error(("materials",), "must be a mapping of material name -> material keys "
                         "(reflectivity, roughness_mm, diffuse_db, edge_db, sonar_visible)")
-    from ..formats.world import _material  # the world file's own check, so both refuse the same
+    from ..formats.world import MaterialSchema  # the world file's own check, so both refuse the same
+    from ..validation import Schema, validate
 
-    for name, mdoc in value.items():
-        _material(mdoc, ("materials", name), doc)
+    class Materials(Schema):
+        materials: dict[str, MaterialSchema]
+
+    validate(Materials, YamlDocument(doc.path, {"materials": value}, doc.lines))
     return {str(name): dict(mdoc) for name, mdoc in value.items()}
 
 

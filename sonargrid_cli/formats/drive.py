@@ -25,10 +25,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Any, ClassVar, Union
+
+from pydantic import BeforeValidator, Discriminator, Field, Tag, model_validator
 
 from ..errors import InputError
 from ..geometry.grid import MAX_COORDINATE_M
 from ..se2 import check_pose
+from ..validation import Schema, fail, validate
 from ..yamlfile import YamlDocument, load_yaml
 from .path import advance
 
@@ -69,72 +73,115 @@ class Drive:
         return (self.doc or YamlDocument(self.path, None)).error(key, reason)
 
 
-_SEGMENT_KEYS = (
-    ({"forward_mm", "speed_mm_s"}, set(), "forward"),
-    ({"turn_deg", "rate_deg_s"}, set(), "turn"),
-    ({"v_mm_s", "w_deg_s", "duration_s"}, set(), "velocity"),
-    ({"pause_s"}, set(), "pause"),
-    ({"goto"}, {"speed_mm_s", "rate_deg_s"}, "goto"),
-)
+Positive = Annotated[float, Field(gt=0)]
 
 
-def _value(value, key, doc: YamlDocument, positive=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise doc.error(key, f"expected a number, got {value!r}")
-    if positive and value <= 0:
-        raise doc.error(key, "must be > 0")
-    return float(value)
+class Forward(Schema):
+    kind: ClassVar[str] = "forward"
+    forward_mm: float  # negative: backwards
+    speed_mm_s: Positive
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        return [VelocityCommand(math.copysign(self.speed_mm_s, self.forward_mm), 0.0,
+                                abs(self.forward_mm) / self.speed_mm_s)]
 
 
-def _num(seg, name, key, doc: YamlDocument, positive=False) -> float:
-    return _value(seg[name], key + (name,), doc, positive)
+class Turn(Schema):
+    kind: ClassVar[str] = "turn"
+    turn_deg: float  # + is CCW
+    rate_deg_s: Positive
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        return [VelocityCommand(0.0, math.copysign(self.rate_deg_s, self.turn_deg), abs(self.turn_deg) / self.rate_deg_s)]
 
 
-def _kind(seg, key, doc: YamlDocument) -> str:
+class Velocity(Schema):
+    kind: ClassVar[str] = "velocity"
+    v_mm_s: float
+    w_deg_s: float
+    duration_s: Positive
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        return [VelocityCommand(self.v_mm_s, self.w_deg_s, self.duration_s)]
+
+
+class Pause(Schema):
+    kind: ClassVar[str] = "pause"
+    pause_s: Positive
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        return [VelocityCommand(0.0, 0.0, self.pause_s)]
+
+
+def _xy(value):
+    if not isinstance(value, list) or len(value) != 2:
+        raise fail(f"expected [x, y] in metres, got {value!r}")
+    return tuple(value)
+
+
+class Goto(Schema):
+    kind: ClassVar[str] = "goto"
+    goto: Annotated[tuple[float, float], BeforeValidator(_xy)]
+    speed_mm_s: Positive = GOTO_SPEED_MM_S
+    rate_deg_s: Positive = GOTO_RATE_DEG_S
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        """Turn toward the goal from ``pose`` (x_m, y_m, th_rad), then drive to it."""
+        dx, dy = self.goto[0] - pose[0], self.goto[1] - pose[1]
+        dist = math.hypot(dx, dy)
+        out = []
+        if dist > _NO_MOTION:
+            turn = math.remainder(math.atan2(dy, dx) - pose[2], 2 * math.pi)
+            if abs(turn) > _NO_MOTION:
+                out.append(VelocityCommand(0.0, math.copysign(self.rate_deg_s, turn),
+                                           math.degrees(abs(turn)) / self.rate_deg_s))
+            out.append(VelocityCommand(self.speed_mm_s, 0.0, dist * 1000 / self.speed_mm_s))
+        return out
+
+
+SEGMENTS = (Forward, Turn, Velocity, Pause, Goto)
+
+
+def _keys(shape: type[Schema]) -> tuple[set, set]:
+    required = {name for name, f in shape.model_fields.items() if f.is_required()}
+    return required, set(shape.model_fields) - required
+
+
+def _kind(seg) -> str | None:
+    for shape in SEGMENTS:
+        required, optional = _keys(shape)
+        if isinstance(seg, dict) and required <= set(seg) <= required | optional:
+            return shape.__name__  # the union's tag: no key of the file, so it is not taken for one
+    return None
+
+
+def _known_segment(seg):
     if not isinstance(seg, dict):
-        raise doc.error(key, "expected a mapping")
-    for required, optional, kind in _SEGMENT_KEYS:
-        if required <= set(seg) <= required | optional:
-            return kind
-    shapes = "; ".join("{" + ", ".join(sorted(r) + [f"[{o}]" for o in sorted(opt)]) + "}"
-                       for r, opt, _ in _SEGMENT_KEYS)
-    raise doc.error(key, f"unknown segment {sorted(seg)} (one of: {shapes})")
+        raise fail(f"must be a mapping (got {seg!r})")
+    if _kind(seg) is None:
+        shapes = "; ".join("{" + ", ".join(sorted(r) + [f"[{o}]" for o in sorted(opt)]) + "}"
+                           for r, opt in map(_keys, SEGMENTS))
+        raise fail(f"unknown segment {sorted(seg)} (one of: {shapes})")
+    return seg
 
 
-def _goto(seg, key, doc: YamlDocument, pose) -> list[VelocityCommand]:
-    """Turn toward ``seg['goto']`` from ``pose`` (x_m, y_m, th_rad), then drive to it."""
-    target = seg["goto"]
-    if not isinstance(target, list) or len(target) != 2:
-        raise doc.error(key + ("goto",), f"expected [x, y] in metres, got {target!r}")
-    gx, gy = (_value(v, key + ("goto", j), doc) for j, v in enumerate(target))
-    speed = _num(seg, "speed_mm_s", key, doc, positive=True) if "speed_mm_s" in seg else GOTO_SPEED_MM_S
-    rate = _num(seg, "rate_deg_s", key, doc, positive=True) if "rate_deg_s" in seg else GOTO_RATE_DEG_S
-    dx, dy = gx - pose[0], gy - pose[1]
-    dist = math.hypot(dx, dy)
-    out = []
-    if dist > _NO_MOTION:
-        turn = math.remainder(math.atan2(dy, dx) - pose[2], 2 * math.pi)
-        if abs(turn) > _NO_MOTION:
-            out.append(VelocityCommand(0.0, math.copysign(rate, turn), math.degrees(abs(turn)) / rate))
-        out.append(VelocityCommand(speed, 0.0, dist * 1000 / speed))
-    return out
+Segment = Annotated[Union[tuple(Annotated[shape, Tag(shape.__name__)] for shape in SEGMENTS)],
+                    Discriminator(_kind), BeforeValidator(_known_segment)]
 
 
-def _segment(seg, kind, key, doc: YamlDocument, pose) -> list[VelocityCommand]:
-    if kind == "goto":
-        return _goto(seg, key, doc, pose)
-    if kind == "forward":
-        dist = _num(seg, "forward_mm", key, doc)
-        speed = _num(seg, "speed_mm_s", key, doc, positive=True)
-        return [VelocityCommand(math.copysign(speed, dist), 0.0, abs(dist) / speed)]
-    if kind == "turn":
-        angle = _num(seg, "turn_deg", key, doc)
-        rate = _num(seg, "rate_deg_s", key, doc, positive=True)
-        return [VelocityCommand(0.0, math.copysign(rate, angle), abs(angle) / rate)]
-    if kind == "velocity":
-        return [VelocityCommand(_num(seg, "v_mm_s", key, doc), _num(seg, "w_deg_s", key, doc),
-                                _num(seg, "duration_s", key, doc, positive=True))]
-    return [VelocityCommand(0.0, 0.0, _num(seg, "pause_s", key, doc, positive=True))]
+class DriveSchema(Schema):
+    what: ClassVar[str] = "drive"
+    name: Any = None
+    start_pose: Annotated[tuple[float, float, float], BeforeValidator(check_pose)] = (0.0, 0.0, 0.0)
+    repeat: Annotated[int, Field(ge=1)] = 1
+    segments: Annotated[list[Segment], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _not_too_many(self):
+        if self.repeat * len(self.segments) > MAX_DRIVE_SEGMENTS:
+            raise fail(f"{self.repeat} x {len(self.segments)} segments is more than {MAX_DRIVE_SEGMENTS:,} "
+                       "segments to drive", "repeat")
+        return self
 
 
 def drive_from_dict(doc, path: str | Path | None = None) -> Drive:
@@ -144,51 +191,32 @@ def drive_from_dict(doc, path: str | Path | None = None) -> Drive:
     """
     if not isinstance(doc, YamlDocument):
         doc = YamlDocument(path, doc)
-    path, data = doc.path, doc.data
-    if not isinstance(data, dict):
-        raise doc.error((), "a drive file must be a YAML mapping")
-    allowed = {"name", "start_pose", "repeat", "segments"}
-    unknown = sorted(set(data) - allowed, key=str)
-    if unknown:
-        raise doc.error((unknown[0],), f"unknown drive key (known: {', '.join(sorted(allowed))})")
-    try:
-        pose = check_pose(data.get("start_pose", [0.0, 0.0, 0.0]))
-    except ValueError as exc:
-        raise doc.error(("start_pose",), str(exc)) from None
-    repeat = data.get("repeat", 1)
-    if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
-        raise doc.error(("repeat",), f"expected a whole number >= 1, got {repeat!r}")
-    segments = data.get("segments")
-    if not isinstance(segments, list) or not segments:
-        raise doc.error(("segments",), "expected a non-empty list")
-    if repeat * len(segments) > MAX_DRIVE_SEGMENTS:
-        raise doc.error(("repeat",), f"{repeat} x {len(segments)} segments is more than {MAX_DRIVE_SEGMENTS:,} "
-                        "segments to drive")
-    kinds = [_kind(s, ("segments", i), doc) for i, s in enumerate(segments)]
+    path, drive = doc.path, validate(DriveSchema, doc)
+    pose, repeat = drive.start_pose, drive.repeat
     commands: list[VelocityCommand] = []
     segment_of: list[int] = []
     ideal = (pose[0], pose[1], math.radians(pose[2]))
     total_s = 0.0
     for n in range(repeat):
-        for i, (seg, kind) in enumerate(zip(segments, kinds)):
-            for c in _segment(seg, kind, ("segments", i), doc, ideal):
+        for i, seg in enumerate(drive.segments):
+            for c in seg.commands(ideal):
                 total_s += c.duration_s
                 where = f" (repeat {n + 1} of {repeat})" if repeat > 1 else ""
                 if total_s > MAX_DRIVE_S:
-                    raise doc.error(("segments", i), f"the drive would last {total_s:.4g} s by this {kind} "
+                    raise doc.error(("segments", i), f"the drive would last {total_s:.4g} s by this {seg.kind} "
                                     f"segment{where}: more than {MAX_DRIVE_S:g} s, the longest drive")
                 commands.append(c)
                 segment_of.append(i)
                 ideal = advance(ideal, c.v_mm_s / 1000, math.radians(c.w_deg_s), c.duration_s)
                 if max(abs(ideal[0]), abs(ideal[1])) > MAX_COORDINATE_M:
-                    raise doc.error(("segments", i), f"this {kind} segment{where} drives the robot beyond "
+                    raise doc.error(("segments", i), f"this {seg.kind} segment{where} drives the robot beyond "
                                     f"{MAX_COORDINATE_M:g} m of the origin")
     if not commands:
         raise doc.error(("segments",), "the robot never moves: every goto is to where it already is")
     return Drive(
         commands=tuple(commands),
         start_pose=pose,
-        name=str(data.get("name", Path(path).stem if path else "drive")),
+        name=str(drive.name if drive.name is not None else Path(path).stem if path else "drive"),
         path=None if path is None else str(path),
         segment_of=tuple(segment_of),
         doc=doc,

@@ -216,4 +216,4 @@ def test_robot_file_missing_a_key_names_file_and_key(tmp_path):
     path.write_text("sonars: [[0, 0, 0]]\n")
     with pytest.raises(InputError) as info:
         load_robot(path)
-    assert str(info.value) == f"{path}: bad robot profile: missing the key 'name'"
+    assert str(info.value) == f"{path}: missing the key 'name'"

@@ -5,10 +5,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, ClassVar
+
+from pydantic import BeforeValidator, Field, model_validator
 
 from ..errors import InputError
 from ..resources import CONFIGS_DIR
-from ..yamlfile import read_yaml_file
+from ..validation import Schema, fail, validate
+from ..yamlfile import load_yaml
 
 ROBOTS_DIR = CONFIGS_DIR / "robots"
 
@@ -42,15 +46,58 @@ class RobotProfile:
         return float(self.conversions[key])
 
 
-def _angle_conv(doc: dict) -> float:
-    """AngleConvFactor: ``angle_conv_factor`` (or ``conversions.angle``), else ARIA's default."""
-    conversions = doc.get("conversions") or {}
-    if "angle_conv_factor" in doc and "angle" in conversions:
-        raise ValueError("give angle_conv_factor or conversions.angle, not both")
-    value = doc.get("angle_conv_factor", conversions.get("angle", ARIA_DEFAULT_ANGLE_CONV))
+def _angle_conv(value, *, at=()):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"angle_conv_factor must be a positive finite number, got {value!r}")
+        raise fail(f"must be a positive finite number (got {value!r})", *at)
     return float(value)
+
+
+def _mount(value):
+    if not isinstance(value, list) or len(value) != 3:
+        raise fail(f"must be [x_mm, y_mm, heading_deg] (got {value!r})")
+    return tuple(value)
+
+
+Positive = Annotated[float, Field(gt=0)]
+
+
+class RobotSchema(Schema):
+    """A robot profile file; ``angle_conv_factor`` may also be given as ``conversions.angle``."""
+
+    what: ClassVar[str] = "robot"
+    name: str
+    description: str = RobotProfile.description
+    sonars: Annotated[list[Annotated[tuple[float, float, float], BeforeValidator(_mount)]], Field(min_length=1)]
+    used_sonars: list[Annotated[int, Field(ge=0)]] | None = None
+    conversions: dict[str, float] = {}
+    angle_conv_factor: Annotated[float, BeforeValidator(_angle_conv)] | None = None
+    radius_mm: Positive = RobotProfile.radius_mm
+    width_mm: Positive | None = None  # documented, unused
+    length_mm: Positive | None = None
+    max_velocity_mm_s: Positive = RobotProfile.max_velocity_mm_s
+    max_rot_velocity_deg_s: Positive = RobotProfile.max_rot_velocity_deg_s
+    max_range_mm: Positive = RobotProfile.max_range_mm
+    sonar_cycle_ms: Positive = RobotProfile.sonar_cycle_ms
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        for i, k in enumerate(self.used_sonars or ()):
+            if k >= len(self.sonars):
+                raise fail(f"sonar {k} is not on the robot (it has sonars 0-{len(self.sonars) - 1})", "used_sonars", i)
+        if "angle" in self.conversions:
+            if self.angle_conv_factor is not None:
+                raise fail("give angle_conv_factor or conversions.angle, not both", "angle_conv_factor")
+            _angle_conv(self.conversions["angle"], at=("conversions", "angle"))
+        return self
+
+    def profile(self) -> RobotProfile:
+        conversions = dict(self.conversions)
+        angle = self.angle_conv_factor or conversions.pop("angle", ARIA_DEFAULT_ANGLE_CONV)
+        fields = self.model_dump(exclude={"width_mm", "length_mm", "used_sonars", "conversions", "angle_conv_factor"})
+        return RobotProfile(**fields | {"sonars": tuple(self.sonars), "conversions": conversions,
+                                        "used_sonars": tuple(range(len(self.sonars)) if self.used_sonars is None
+                                                             else self.used_sonars),
+                                        "angle_conv_factor": float(angle)})
 
 
 def available_robots() -> list[str]:
@@ -65,30 +112,4 @@ def load_robot(name_or_path: str | Path) -> RobotProfile:
         if not path.is_file():
             raise InputError(None, f"robot profile: unknown robot {str(name_or_path)!r} (known: "
                              f"{', '.join(available_robots())}; or give a profile's .yaml path)")
-    doc = read_yaml_file(path, "robot")
-    if not isinstance(doc, dict):
-        raise InputError(path, "a robot file must be a YAML mapping")
-    try:
-        sonars = tuple(tuple(float(v) for v in mount) for mount in doc["sonars"])
-        if any(len(m) != 3 for m in sonars):
-            raise ValueError("each sonar needs [x_mm, y_mm, heading_deg]")
-        used = tuple(int(i) for i in doc.get("used_sonars", range(len(sonars))))
-        if any(not 0 <= i < len(sonars) for i in used):
-            raise ValueError("used_sonars names a sonar the robot does not have")
-        return RobotProfile(
-            name=str(doc["name"]),
-            sonars=sonars,
-            used_sonars=used,
-            conversions={k: v for k, v in dict(doc.get("conversions") or {}).items() if k != "angle"},
-            angle_conv_factor=_angle_conv(doc),
-            radius_mm=float(doc.get("radius_mm", 180)),
-            max_velocity_mm_s=float(doc.get("max_velocity_mm_s", 1000)),
-            max_rot_velocity_deg_s=float(doc.get("max_rot_velocity_deg_s", 300)),
-            max_range_mm=float(doc.get("max_range_mm", 5000)),
-            sonar_cycle_ms=float(doc.get("sonar_cycle_ms", 40)),
-            description=str(doc.get("description", "")),
-        )
-    except KeyError as exc:
-        raise InputError(path, f"bad robot profile: missing the key {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise InputError(path, f"bad robot profile: {exc}") from None
+    return validate(RobotSchema, load_yaml(path, "robot")).profile()

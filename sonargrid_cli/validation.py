@@ -73,8 +73,8 @@ def _reason(err: dict) -> str:
     if kind in ("dict_type", "model_type", "model_attributes_type", "dataclass_type"):
         return f"must be a mapping {_got(value)}"
     if kind in ("list_type", "tuple_type", "too_short", "too_long"):
-        least = ctx.get("min_length", 0)
-        return ("expected a non-empty list" if least == 1 else f"expected a list of at least {least} items"
+        least, kind = ctx.get("min_length", 0), "mapping" if isinstance(value, dict) else "list"
+        return (f"expected a non-empty {kind}" if least == 1 else f"expected a list of at least {least} items"
                 if least else "expected a list") + f" {_got(value)}"
     if kind == "literal_error":
         return f"must be one of {ctx['expected']} {_got(value)}"

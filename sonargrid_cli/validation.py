@@ -94,7 +94,7 @@ def _key(data, loc) -> tuple:
     return tuple(key)
 
 
-def input_error(exc: ValidationError, doc: YamlDocument, what: str = "YAML") -> InputError:
+def input_error(exc: ValidationError, doc: YamlDocument, what: str = "") -> InputError:
     """The first error of ``exc`` as ``FILE:LINE: key.path: reason``.
 
     Of a union's errors (the same key, each member's), the one that got deepest into the value.
@@ -104,7 +104,7 @@ def input_error(exc: ValidationError, doc: YamlDocument, what: str = "YAML") -> 
     first = keys[0]
     best = max((i for i, k in enumerate(keys) if k[:len(first)] == first), key=lambda i: (len(keys[i]), -i))
     if not keys[best] and errors[best]["type"] in ("dict_type", "model_type"):
-        return doc.error((), f"a {what} file must be a YAML mapping {_got(doc.data)}")
+        return doc.error((), f"{f'a {what} file ' if what else ''}must be a YAML mapping {_got(doc.data)}")
     return doc.error(keys[best], _reason(errors[best]))
 
 
@@ -113,4 +113,4 @@ def validate(schema: type[BaseModel], doc: YamlDocument, **context):
     try:
         return schema.model_validate(doc.data, context=context)
     except ValidationError as exc:
-        raise input_error(exc, doc, getattr(schema, "what", "") or "YAML") from None
+        raise input_error(exc, doc, getattr(schema, "what", "")) from None

@@ -9,10 +9,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BeforeValidator, Field, PrivateAttr, ValidationInfo, model_validator
 
 from ..errors import InputError
 from ..logs import RobotProfile, load_robot
-from ..yamlfile import YamlDocument, load_yaml
+from ..validation import Schema, fail, validate
+from ..yamlfile import load_yaml
 from .poses import POSE_LOOKUPS
 
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}  # -> seconds
@@ -20,8 +24,6 @@ LENGTH_UNITS = {"mm": 1.0, "cm": 10.0, "m": 1000.0}  # -> millimetres
 ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0, "tenths_deg": math.pi / 1800.0}  # -> radians
 DELIMITERS = {",": ",", ";": ";", "tab": "\t", "whitespace": r"\s+"}
 
-TOP_KEYS = ("robot", "sonars", "robot_name", "max_range_mm", "pose_lookup", "poses", "ranges")
-POSE_COLUMNS = ("t", "x", "y", "th")
 
 
 @dataclass(frozen=True)
@@ -61,191 +63,182 @@ class TableSpec:
         return files
 
 
-def load_table_spec(path: str | Path) -> TableSpec:
-    """Read and check an import spec; errors are one line with the spec's file and line."""
-    doc = load_yaml(path, "import spec")
-    data = _mapping(doc, (), doc.data)
-    _check_keys(doc, (), data, TOP_KEYS)
-    for key in ("poses", "ranges"):
-        if key not in data:
-            raise doc.error((), f"missing the key '{key}'")
-    base = Path(path).parent
-    robot = _robot(doc, data, base)
-    robot_file = base / data["robot"] if "robot" in data and Path(data["robot"]).suffix else None
-    lookup = data.get("pose_lookup", "interpolate")
-    if lookup not in POSE_LOOKUPS:
-        raise doc.error(("pose_lookup",), f"must be one of {', '.join(POSE_LOOKUPS)} (got {lookup!r})")
-
-    poses = _mapping(doc, ("poses",), data["poses"])
-    _check_keys(doc, ("poses",), poses, ("file", "delimiter", "header", "comment", "columns", "units"))
-    pose_file = _file(doc, ("poses",), poses, base)
-    columns = _mapping(doc, ("poses", "columns"), _required(doc, ("poses",), poses, "columns"))
-    _check_keys(doc, ("poses", "columns"), columns, POSE_COLUMNS)
-    pose_columns = {name: _column(doc, ("poses", "columns", name), _required(doc, ("poses", "columns"),
-                                                                              columns, name), pose_file)
-                    for name in POSE_COLUMNS}
-    units = _mapping(doc, ("poses", "units"), _required(doc, ("poses",), poses, "units"))
-    _check_keys(doc, ("poses", "units"), units, ("t", "xy", "th"))
-    pose_scale = (_unit(doc, ("poses", "units"), units, "t", TIME_UNITS),
-                  _unit(doc, ("poses", "units"), units, "xy", LENGTH_UNITS),
-                  _unit(doc, ("poses", "units"), units, "th", ANGLE_UNITS))
-
-    ranges = _mapping(doc, ("ranges",), data["ranges"])
-    _check_keys(doc, ("ranges",), ranges, ("file", "delimiter", "header", "comment", "columns", "units",
-                                           "no_echo", "no_reading"))
-    range_file = _file(doc, ("ranges",), ranges, base)
-    columns = _mapping(doc, ("ranges", "columns"), _required(doc, ("ranges",), ranges, "columns"))
-    _check_keys(doc, ("ranges", "columns"), columns, ("t", "sonars"))
-    time_column = _column(doc, ("ranges", "columns", "t"), _required(doc, ("ranges", "columns"), columns, "t"),
-                          range_file)
-    sonar_columns = _sonar_columns(doc, _required(doc, ("ranges", "columns"), columns, "sonars"),
-                                   range_file, len(robot.sonars))
-    units = _mapping(doc, ("ranges", "units"), _required(doc, ("ranges",), ranges, "units"))
-    _check_keys(doc, ("ranges", "units"), units, ("t", "range"))
-    range_scale = (_unit(doc, ("ranges", "units"), units, "t", TIME_UNITS),
-                   _unit(doc, ("ranges", "units"), units, "range", LENGTH_UNITS))
-    no_echo = _sentinels(doc, ranges, "no_echo")
-    no_reading = _sentinels(doc, ranges, "no_reading")
-    both = set(map(repr, no_echo)) & set(map(repr, no_reading))
-    if both:
-        raise doc.error(("ranges", "no_reading"), f"{sorted(both)[0]} is also in no_echo")
-    return TableSpec(Path(path), robot, lookup, pose_file, pose_columns, pose_scale, range_file, time_column,
-                     sonar_columns, range_scale, no_echo, no_reading, robot_file)
+def _one_of(choices: dict):
+    """A key of ``choices``, given as its value (a unit as its scale, a delimiter as a pandas ``sep``)."""
+    def check(value):
+        if not isinstance(value, str) or value not in choices:
+            raise fail(f"must be one of {', '.join(map(repr, choices) if choices is DELIMITERS else choices)} "
+                       f"(got {value!r})")
+        return choices[value]
+    return BeforeValidator(check)
 
 
-# ---------------------------------------------------------------------------- checks
+def _data_file(name, info: ValidationInfo) -> Path:
+    if not isinstance(name, str) or not name:
+        raise fail(f"must be a file name (got {name!r})")
+    if not (info.context["base"] / name).is_file():
+        raise fail(f"{info.context['base'] / name}: no such file")
+    return info.context["base"] / name
 
 
-def _mapping(doc: YamlDocument, key, value) -> dict:
-    if not isinstance(value, dict):
-        raise doc.error(key, f"must be a mapping (got {type(value).__name__} {value!r})")
+def _comment(value):
+    if not isinstance(value, str) or len(value) != 1:
+        raise fail(f"must be one character, e.g. '#' (got {value!r})")
     return value
 
 
-def _required(doc: YamlDocument, key, data: dict, name: str):
-    if name not in data:
-        raise doc.error(key, f"missing the key '{name}'")
-    return data[name]
-
-
-def _check_keys(doc: YamlDocument, key, data: dict, allowed) -> None:
-    for name in data:
-        if name not in allowed:
-            raise doc.error(key + (name,), f"unknown key (allowed: {', '.join(allowed)})")
-
-
-def _number(doc: YamlDocument, key, value, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise doc.error(key, f"must be a finite number (got {value!r})")
-    if positive and value <= 0:
-        raise doc.error(key, f"must be > 0 (got {value!r})")
-    return float(value)
-
-
-def _robot(doc: YamlDocument, data: dict, base: Path) -> RobotProfile:
-    if ("robot" in data) == ("sonars" in data):
-        raise doc.error((), "give either 'robot' (a robot profile) or 'sonars' (the mounts), not both or neither")
-    if "robot" in data:
-        name = data["robot"]
-        if not isinstance(name, str) or not name:
-            raise doc.error(("robot",), f"must be a robot profile name or YAML file (got {name!r})")
-        if "robot_name" in data:
-            raise doc.error(("robot_name",), "only with 'sonars' (the profile names the robot)")
-        try:
-            robot = load_robot(base / name if Path(name).suffix else name)
-        except InputError as exc:
-            if exc.path is not None:
-                raise
-            raise doc.error(("robot",), exc.reason) from None
-        if "max_range_mm" in data:
-            robot = replace(robot, max_range_mm=_number(doc, ("max_range_mm",), data["max_range_mm"], True))
-        return robot
-    mounts = data["sonars"]
-    if not isinstance(mounts, list) or not mounts:
-        raise doc.error(("sonars",), "must be a list of [x_mm, y_mm, heading_deg] mounts")
-    sonars = []
-    for i, mount in enumerate(mounts):
-        if not isinstance(mount, list) or len(mount) != 3:
-            raise doc.error(("sonars", i), f"must be [x_mm, y_mm, heading_deg] (got {mount!r})")
-        sonars.append(tuple(_number(doc, ("sonars", i), v) for v in mount))
-    if "max_range_mm" not in data:
-        raise doc.error(("sonars",), "with 'sonars', give 'max_range_mm' too")
-    name = data.get("robot_name", "table")
-    if not isinstance(name, str) or not name:
-        raise doc.error(("robot_name",), f"must be a name (got {name!r})")
-    return RobotProfile(name=name, sonars=tuple(sonars), used_sonars=tuple(range(len(sonars))),
-                        max_range_mm=_number(doc, ("max_range_mm",), data["max_range_mm"], True))
-
-
-def _file(doc: YamlDocument, key, data: dict, base: Path) -> TableFile:
-    name = _required(doc, key, data, "file")
-    if not isinstance(name, str) or not name:
-        raise doc.error(key + ("file",), f"must be a file name (got {name!r})")
-    path = base / name
-    if not path.is_file():
-        raise doc.error(key + ("file",), f"{path}: no such file")
-    delimiter = data.get("delimiter", ",")
-    if delimiter not in DELIMITERS:
-        raise doc.error(key + ("delimiter",), f"must be one of {', '.join(map(repr, DELIMITERS))} "
-                        f"(got {delimiter!r})")
-    header = data.get("header", True)
-    if not isinstance(header, bool):
-        raise doc.error(key + ("header",), f"must be true or false (got {header!r})")
-    comment = data.get("comment")
-    if comment is not None and (not isinstance(comment, str) or len(comment) != 1):
-        raise doc.error(key + ("comment",), f"must be one character, e.g. '#' (got {comment!r})")
-    return TableFile(path, DELIMITERS[delimiter], header, comment)
-
-
-def _column(doc: YamlDocument, key, value, table: TableFile):
+def _column(value):
     if isinstance(value, bool) or not isinstance(value, (str, int)):
-        raise doc.error(key, f"must be a column name or a 0-based column number (got {value!r})")
+        raise fail(f"must be a column name or a 0-based column number (got {value!r})")
     if isinstance(value, int) and value < 0:
-        raise doc.error(key, f"a column number must be >= 0 (got {value})")
-    if isinstance(value, str) and not table.header:
-        raise doc.error(key, f"names column {value!r}, but the file has no header line (header: false): "
-                        "give a 0-based column number")
+        raise fail(f"a column number must be >= 0 (got {value})")
     return value
 
 
-def _sonar_columns(doc: YamlDocument, value, table: TableFile, n_sonars: int) -> dict:
-    key = ("ranges", "columns", "sonars")
-    if isinstance(value, list):
-        items = list(enumerate(value))
-    elif isinstance(value, dict):
-        items = list(value.items())
-    else:
-        raise doc.error(key, "must be a list (sonar i in the i-th column) or a mapping sonar -> column")
-    if not items:
-        raise doc.error(key, "name at least one sonar column")
-    columns = {}
-    for number, column in items:
-        if isinstance(number, bool) or not isinstance(number, int) or not 0 <= number < n_sonars:
-            raise doc.error(key + (number,), f"sonar {number!r} is not on the robot (it has sonars "
-                            f"0-{n_sonars - 1})")
-        columns[number] = _column(doc, key + (number,), column, table)
-    if len(set(columns.values())) != len(columns):
-        raise doc.error(key, "two sonars read the same column")
-    return dict(sorted(columns.items()))
+def _sonars(value):
+    if not isinstance(value, (list, dict)):
+        raise fail("must be a list (sonar i in the i-th column) or a mapping sonar -> column")
+    return dict(enumerate(value)) if isinstance(value, list) else value
 
 
-def _sentinels(doc: YamlDocument, data: dict, name: str) -> tuple:
-    values = data.get(name, [])
-    if not isinstance(values, list):
-        values = [values]
+def _sentinels(values) -> tuple:
     out = []
-    for i, v in enumerate(values):
+    for i, v in enumerate(values if isinstance(values, list) else [values]):
         if isinstance(v, str):
             out.append(v.strip().lower())
         elif isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v):
             out.append(float(v))
         else:
-            raise doc.error(("ranges", name, i), f"must be a number or a text such as '' or '-' (got {v!r})")
+            raise fail(f"must be a number or a text such as '' or '-' (got {v!r})", i)
     return tuple(out)
 
 
-def _unit(doc: YamlDocument, key, units: dict, name: str, choices: dict) -> float:
-    unit = _required(doc, key, units, name)
-    if unit not in choices:
-        raise doc.error(key + (name,), f"must be one of {', '.join(choices)} (got {unit!r})")
-    return choices[unit]
+def _mount(value):
+    if not isinstance(value, list) or len(value) != 3:
+        raise fail(f"must be [x_mm, y_mm, heading_deg] (got {value!r})")
+    return tuple(value)
+
+
+Column = Annotated[str | int, BeforeValidator(_column)]
+Text = Annotated[str, Field(min_length=1)]
+
+
+class _Table(Schema):
+    """One delimited text file: where it is and how to split it."""
+
+    file: Annotated[Path, BeforeValidator(_data_file)]
+    delimiter: Annotated[str, _one_of(DELIMITERS)] = DELIMITERS[","]
+    header: bool = True
+    comment: Annotated[str, BeforeValidator(_comment)] | None = None
+
+    @model_validator(mode="after")
+    def _numbered_without_header(self):
+        columns = self.columns.model_dump()
+        for key, column in [((k,), c) for k, c in columns.items() if k != "sonars"] + \
+                [(("sonars", n), c) for n, c in columns.get("sonars", {}).items()]:
+            if isinstance(column, str) and not self.header:
+                raise fail(f"names column {column!r}, but the file has no header line (header: false): "
+                           "give a 0-based column number", "columns", *key)
+        return self
+
+    def table(self) -> TableFile:
+        return TableFile(self.file, self.delimiter, self.header, self.comment)
+
+
+class PoseColumns(Schema):
+    t: Column
+    x: Column
+    y: Column
+    th: Column
+
+
+class PoseUnits(Schema):
+    t: Annotated[float, _one_of(TIME_UNITS)]
+    xy: Annotated[float, _one_of(LENGTH_UNITS)]
+    th: Annotated[float, _one_of(ANGLE_UNITS)]
+
+
+class Poses(_Table):
+    columns: PoseColumns
+    units: PoseUnits
+
+
+class RangeColumns(Schema):
+    t: Column
+    sonars: Annotated[dict[int, Column], BeforeValidator(_sonars), Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _distinct(self):
+        if len(set(self.sonars.values())) != len(self.sonars):
+            raise fail("two sonars read the same column", "sonars")
+        return self
+
+
+class RangeUnits(Schema):
+    t: Annotated[float, _one_of(TIME_UNITS)]
+    range: Annotated[float, _one_of(LENGTH_UNITS)]
+
+
+class Ranges(_Table):
+    columns: RangeColumns
+    units: RangeUnits
+    no_echo: Annotated[tuple, BeforeValidator(_sentinels)] = ()
+    no_reading: Annotated[tuple, BeforeValidator(_sentinels)] = ()
+
+    @model_validator(mode="after")
+    def _apart(self):
+        both = set(map(repr, self.no_echo)) & set(map(repr, self.no_reading))
+        if both:
+            raise fail(f"{sorted(both)[0]} is also in no_echo", "no_reading")
+        return self
+
+
+class SpecSchema(Schema):
+    robot: Text | None = None
+    sonars: Annotated[list[Annotated[tuple[float, float, float], BeforeValidator(_mount)]],
+                      Field(min_length=1)] | None = None
+    robot_name: Text | None = None
+    max_range_mm: Annotated[float, Field(gt=0)] | None = None
+    pose_lookup: Literal[POSE_LOOKUPS] = "interpolate"
+    poses: Poses
+    ranges: Ranges
+    _robot: RobotProfile = PrivateAttr()
+
+    @model_validator(mode="after")
+    def _the_robot(self, info: ValidationInfo):
+        if (self.robot is None) == (self.sonars is None):
+            raise fail("give either 'robot' (a robot profile) or 'sonars' (the mounts), not both or neither")
+        if self.robot is not None:
+            if self.robot_name is not None:
+                raise fail("only with 'sonars' (the profile names the robot)", "robot_name")
+            try:
+                self._robot = load_robot(info.context["base"] / self.robot if Path(self.robot).suffix else self.robot)
+            except InputError as exc:
+                if exc.path is not None:
+                    raise
+                raise fail(exc.reason, "robot") from None
+            if self.max_range_mm is not None:
+                self._robot = replace(self._robot, max_range_mm=self.max_range_mm)
+        elif self.max_range_mm is None:
+            raise fail("with 'sonars', give 'max_range_mm' too", "sonars")
+        else:
+            self._robot = RobotProfile(name=self.robot_name or "table", sonars=tuple(self.sonars),
+                                       used_sonars=tuple(range(len(self.sonars))), max_range_mm=self.max_range_mm)
+        n = len(self._robot.sonars)
+        for number in self.ranges.columns.sonars:
+            if not 0 <= number < n:
+                raise fail(f"sonar {number!r} is not on the robot (it has sonars 0-{n - 1})",
+                           "ranges", "columns", "sonars", number)
+        return self
+
+
+def load_table_spec(path: str | Path) -> TableSpec:
+    """Read and check an import spec; errors are one line with the spec's file and line."""
+    base = Path(path).parent
+    spec = validate(SpecSchema, load_yaml(path, "import spec"), base=base)
+    poses, ranges = spec.poses, spec.ranges
+    return TableSpec(Path(path), spec._robot, spec.pose_lookup, poses.table(), poses.columns.model_dump(),
+                     (poses.units.t, poses.units.xy, poses.units.th), ranges.table(), ranges.columns.t,
+                     dict(sorted(ranges.columns.sonars.items())), (ranges.units.t, ranges.units.range),
+                     ranges.no_echo, ranges.no_reading,
+                     base / spec.robot if spec.robot is not None and Path(spec.robot).suffix else None)

@@ -10,9 +10,9 @@ the key path, ``YamlDocument.line`` gives its line. A check beyond the types rai
 from __future__ import annotations
 
 import difflib
-from typing import ClassVar
+from typing import Annotated, ClassVar
 
-from pydantic import BaseModel, ConfigDict, ValidationError, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
 
 from .errors import InputError
@@ -22,6 +22,18 @@ from .yamlfile import YamlDocument
 def fail(reason: str, *at) -> PydanticCustomError:
     """A schema error with the project's wording, at the checked value (or at its key ``at``)."""
     return PydanticCustomError("sonargrid", reason, {"at": at})  # reason may hold braces: only {at} is filled
+
+
+def numbers(n: int, shape: str, item=float):
+    """A list of ``n`` numbers (each an ``item``) read as a tuple: ``numbers(2, "[x, y] in metres")``."""
+    def check(value):
+        if not isinstance(value, list) or len(value) != n:
+            raise fail(f"expected {shape} (got {short(value)})")
+        return tuple(value)
+    return Annotated[tuple[(item,) * n], BeforeValidator(check)]
+
+
+Positive = Annotated[float, Field(gt=0)]
 
 
 def suggest(word, choices) -> str:
@@ -48,39 +60,35 @@ class Schema(BaseModel):
         return data
 
 
-def _got(value) -> str:
+def short(value, limit: int = 60) -> str:
+    """``repr(value)`` cut to ``limit`` characters for a message (a 400-digit seed, a long list)."""
     text = repr(value)
-    return f"(got {text if len(text) <= 60 else text[:57] + '...'})"
+    return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(text)} characters)"
+
+
+_REASONS = {  # pydantic's error type -> the project's words, filled from the error's ctx
+    "float_type": "expected a number", "float_parsing": "expected a number", "int_type": "expected a whole number",
+    "int_from_float": "expected a whole number", "finite_number": "must be finite", "bool_type": "expected true or false",
+    "greater_than": "must be > {gt:g}", "greater_than_equal": "must be >= {ge:g}", "less_than": "must be < {lt:g}",
+    "less_than_equal": "must be <= {le:g}", "string_type": "expected a text", "dict_type": "must be a mapping",
+    "model_type": "must be a mapping", "list_type": "expected a list", "tuple_type": "expected a list",
+    "string_too_short": "must not be empty", "too_short": "needs at least {min_length} items",
+    "literal_error": "must be one of {expected}",
+}
 
 
 def _reason(err: dict) -> str:
-    kind, ctx, value = err["type"], err.get("ctx") or {}, err.get("input")
+    kind, ctx = err["type"], err.get("ctx") or {}
     if kind == "sonargrid":
         return err["msg"]
     if kind == "missing":
         return f"missing the key '{err['loc'][-1]}'"
-    if kind in ("float_type", "float_parsing", "int_type", "int_parsing", "int_from_float"):
-        return f"expected a {'whole ' if kind.startswith('int') else ''}number {_got(value)}"
-    if kind == "finite_number":
-        return f"must be finite {_got(value)}"
-    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
-        op = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}[kind]
-        return f"must be {op} {next(iter(ctx.values())):g} {_got(value)}"
-    if kind in ("bool_type", "bool_parsing"):
-        return f"expected true or false {_got(value)}"
-    if kind in ("string_type", "string_too_short"):
-        return f"expected a non-empty text {_got(value)}"
-    if kind in ("dict_type", "model_type", "model_attributes_type", "dataclass_type"):
-        return f"must be a mapping {_got(value)}"
-    if kind in ("list_type", "tuple_type", "too_short", "too_long"):
-        least, kind = ctx.get("min_length", 0), "mapping" if isinstance(value, dict) else "list"
-        return (f"expected a non-empty {kind}" if least == 1 else f"expected a list of at least {least} items"
-                if least else "expected a list") + f" {_got(value)}"
-    if kind == "literal_error":
-        return f"must be one of {ctx['expected']} {_got(value)}"
     if kind == "value_error":
         return str(ctx["error"])
-    return f"{err['msg']} {_got(value)}"
+    if kind == "too_short" and ctx["min_length"] == 1:
+        kind = "string_too_short"
+    text = _REASONS[kind].format(**ctx) if kind in _REASONS else err["msg"]
+    return f"{text} (got {short(err.get('input'))})"
 
 
 def _key(data, loc) -> tuple:
@@ -104,7 +112,7 @@ def input_error(exc: ValidationError, doc: YamlDocument, what: str = "") -> Inpu
     first = keys[0]
     best = max((i for i, k in enumerate(keys) if k[:len(first)] == first), key=lambda i: (len(keys[i]), -i))
     if not keys[best] and errors[best]["type"] in ("dict_type", "model_type"):
-        return doc.error((), f"{f'a {what} file ' if what else ''}must be a YAML mapping {_got(doc.data)}")
+        return doc.error((), f"{f'a {what} file ' if what else ''}must be a YAML mapping (got {short(doc.data)})")
     return doc.error(keys[best], _reason(errors[best]))
 
 

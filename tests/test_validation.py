@@ -38,7 +38,7 @@ class Trip(Schema):
     ("legs:\n  - {length_m: far}\n", "t.yaml:2: legs[0].length_m: expected a number (got 'far')"),
     ("legs:\n  - {length_m: 1, lit: 1}\n", "t.yaml:2: legs[0].lit: expected true or false (got 1)"),
     ("legs:\n  - {lit: false}\n", "t.yaml:2: legs[0]: missing the key 'length_m'"),
-    ("name: t\nlegs: []\n", "t.yaml:2: legs: expected a non-empty list (got [])"),
+    ("name: t\nlegs: []\n", "t.yaml:2: legs: must not be empty (got [])"),
     ("legs: [{length_m: 1}, {length_m: 1},\n       {length_m: 1}]\n", "t.yaml:2: legs[2]: at most 2 legs"),
     # a union: the member that got furthest into the value speaks
     ("legs: [{length_m: 1}]\nvia:\n  length_m: 0\n", "t.yaml:3: via.length_m: must be > 0 (got 0)"),

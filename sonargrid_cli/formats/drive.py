@@ -32,7 +32,7 @@ from pydantic import BeforeValidator, Discriminator, Field, Tag, model_validator
 from ..errors import InputError
 from ..geometry.grid import MAX_COORDINATE_M
 from ..se2 import check_pose
-from ..validation import Schema, fail, validate
+from ..validation import Positive, Schema, fail, numbers, validate
 from ..yamlfile import YamlDocument, load_yaml
 from .path import advance
 
@@ -73,21 +73,16 @@ class Drive:
         return (self.doc or YamlDocument(self.path, None)).error(key, reason)
 
 
-Positive = Annotated[float, Field(gt=0)]
-
-
 class Forward(Schema):
-    kind: ClassVar[str] = "forward"
     forward_mm: float  # negative: backwards
     speed_mm_s: Positive
 
     def commands(self, pose) -> list[VelocityCommand]:
-        return [VelocityCommand(math.copysign(self.speed_mm_s, self.forward_mm), 0.0,
-                                abs(self.forward_mm) / self.speed_mm_s)]
+        speed = math.copysign(self.speed_mm_s, self.forward_mm)
+        return [VelocityCommand(speed, 0.0, abs(self.forward_mm) / self.speed_mm_s)]
 
 
 class Turn(Schema):
-    kind: ClassVar[str] = "turn"
     turn_deg: float  # + is CCW
     rate_deg_s: Positive
 
@@ -96,7 +91,6 @@ class Turn(Schema):
 
 
 class Velocity(Schema):
-    kind: ClassVar[str] = "velocity"
     v_mm_s: float
     w_deg_s: float
     duration_s: Positive
@@ -106,22 +100,14 @@ class Velocity(Schema):
 
 
 class Pause(Schema):
-    kind: ClassVar[str] = "pause"
     pause_s: Positive
 
     def commands(self, pose) -> list[VelocityCommand]:
         return [VelocityCommand(0.0, 0.0, self.pause_s)]
 
 
-def _xy(value):
-    if not isinstance(value, list) or len(value) != 2:
-        raise fail(f"expected [x, y] in metres, got {value!r}")
-    return tuple(value)
-
-
 class Goto(Schema):
-    kind: ClassVar[str] = "goto"
-    goto: Annotated[tuple[float, float], BeforeValidator(_xy)]
+    goto: numbers(2, "[x, y] in metres")
     speed_mm_s: Positive = GOTO_SPEED_MM_S
     rate_deg_s: Positive = GOTO_RATE_DEG_S
 
@@ -139,34 +125,19 @@ class Goto(Schema):
         return out
 
 
-SEGMENTS = (Forward, Turn, Velocity, Pause, Goto)
-
-
-def _keys(shape: type[Schema]) -> tuple[set, set]:
-    required = {name for name, f in shape.model_fields.items() if f.is_required()}
-    return required, set(shape.model_fields) - required
+SEGMENTS = {shape: ({k for k, f in shape.model_fields.items() if f.is_required()}, set(shape.model_fields))
+            for shape in (Forward, Turn, Velocity, Pause, Goto)}  # segment kind -> (required keys, all keys)
 
 
 def _kind(seg) -> str | None:
-    for shape in SEGMENTS:
-        required, optional = _keys(shape)
-        if isinstance(seg, dict) and required <= set(seg) <= required | optional:
-            return shape.__name__  # the union's tag: no key of the file, so it is not taken for one
-    return None
+    """The name of the segment kind whose keys ``seg`` has (the union's tag: no key of a file)."""
+    return next((shape.__name__ for shape, (required, keys) in SEGMENTS.items()
+                 if isinstance(seg, dict) and required <= set(seg) <= keys), None)
 
 
-def _known_segment(seg):
-    if not isinstance(seg, dict):
-        raise fail(f"must be a mapping (got {seg!r})")
-    if _kind(seg) is None:
-        shapes = "; ".join("{" + ", ".join(sorted(r) + [f"[{o}]" for o in sorted(opt)]) + "}"
-                           for r, opt in map(_keys, SEGMENTS))
-        raise fail(f"unknown segment {sorted(seg)} (one of: {shapes})")
-    return seg
-
-
-Segment = Annotated[Union[tuple(Annotated[shape, Tag(shape.__name__)] for shape in SEGMENTS)],
-                    Discriminator(_kind), BeforeValidator(_known_segment)]
+Segment = Annotated[Union[tuple(Annotated[shape, Tag(shape.__name__)] for shape in SEGMENTS)], Discriminator(
+    _kind, custom_error_type="unknown_segment", custom_error_message="unknown segment, not one of: " + "; ".join(
+        "{" + ", ".join(sorted(r) + [f"[{o}]" for o in sorted(keys - r)]) + "}" for r, keys in SEGMENTS.values()))]
 
 
 class DriveSchema(Schema):
@@ -199,17 +170,18 @@ def drive_from_dict(doc, path: str | Path | None = None) -> Drive:
     total_s = 0.0
     for n in range(repeat):
         for i, seg in enumerate(drive.segments):
+            kind = type(seg).__name__.lower()
             for c in seg.commands(ideal):
                 total_s += c.duration_s
                 where = f" (repeat {n + 1} of {repeat})" if repeat > 1 else ""
                 if total_s > MAX_DRIVE_S:
-                    raise doc.error(("segments", i), f"the drive would last {total_s:.4g} s by this {seg.kind} "
+                    raise doc.error(("segments", i), f"the drive would last {total_s:.4g} s by this {kind} "
                                     f"segment{where}: more than {MAX_DRIVE_S:g} s, the longest drive")
                 commands.append(c)
                 segment_of.append(i)
                 ideal = advance(ideal, c.v_mm_s / 1000, math.radians(c.w_deg_s), c.duration_s)
                 if max(abs(ideal[0]), abs(ideal[1])) > MAX_COORDINATE_M:
-                    raise doc.error(("segments", i), f"this {seg.kind} segment{where} drives the robot beyond "
+                    raise doc.error(("segments", i), f"this {kind} segment{where} drives the robot beyond "
                                     f"{MAX_COORDINATE_M:g} m of the origin")
     if not commands:
         raise doc.error(("segments",), "the robot never moves: every goto is to where it already is")

@@ -29,7 +29,7 @@ from pydantic import AfterValidator, BeforeValidator, Field, model_validator
 
 from ..geometry.grid import MAX_COORDINATE_M
 from ..se2 import in_frame
-from ..validation import Schema, fail, validate
+from ..validation import Schema, fail, numbers, validate
 from ..yamlfile import YamlDocument, load_yaml
 from .sonar_params import params_with
 
@@ -38,12 +38,18 @@ STRAIGHT_TOLERANCE_DEG = 10.0  # a wedge of 180 +- this is a straight joint: no 
 MERGE_TOLERANCE_M = 1e-3  # wall ends closer than this are one vertex
 
 
-@dataclass(frozen=True)
-class Material:
-    """Acoustic properties of one wall."""
+def _reflectivity(r: float) -> float:
+    if not 0 < r <= 1:  # a reflection coefficient: a wall returns at most what it receives
+        raise fail(f"must lie in (0, 1] (1.0 hard, 0.3 curtain; got {r:g})")
+    return r
 
-    reflectivity: float = 1.0
-    roughness_mm: float = 0.2
+
+class Material(Schema):
+    """Acoustic properties of one wall (and the schema of a world file's material)."""
+
+    what: ClassVar[str] = "material"
+    reflectivity: Annotated[float, AfterValidator(_reflectivity)] = 1.0
+    roughness_mm: Annotated[float, Field(ge=0)] = 0.2
     diffuse_db: float | None = None
     edge_db: float = -25.0
     sonar_visible: bool = True
@@ -108,34 +114,7 @@ def _within(v: float) -> float:
     return v
 
 
-def _pair(value):
-    if not isinstance(value, list) or len(value) != 2:
-        raise fail(f"expected [x, y] in metres, got {value!r}")
-    return tuple(value)
-
-
-Coordinate = Annotated[float, AfterValidator(_within)]
-Point = Annotated[tuple[Coordinate, Coordinate], BeforeValidator(_pair)]
-
-
-def _reflectivity(r: float) -> float:
-    if not 0 < r <= 1:  # a reflection coefficient: a wall returns at most what it receives
-        raise fail(f"must lie in (0, 1] (1.0 hard, 0.3 curtain; got {r:g})")
-    return r
-
-
-class MaterialSchema(Schema):
-    """A material's keys; unset ones keep :class:`Material`'s defaults."""
-
-    what: ClassVar[str] = "material"
-    reflectivity: Annotated[float, AfterValidator(_reflectivity)] = Material.reflectivity
-    roughness_mm: Annotated[float, Field(ge=0)] = Material.roughness_mm
-    diffuse_db: float | None = Material.diffuse_db
-    edge_db: float = Material.edge_db
-    sonar_visible: bool = Material.sonar_visible
-
-    def material(self) -> Material:
-        return Material(**self.model_dump())
+Point = numbers(2, "[x, y] in metres", Annotated[float, AfterValidator(_within)])
 
 
 class WallSchema(Schema):
@@ -143,7 +122,7 @@ class WallSchema(Schema):
     from_: Point | None = Field(None, alias="from")
     to: Point | None = None
     points: Annotated[list[Point], Field(min_length=2)] | None = None
-    material: str | MaterialSchema = "paint"
+    material: str | Material = "paint"
     name: Any = None
 
     @model_validator(mode="after")
@@ -177,7 +156,7 @@ class WorldSchema(Schema):
     what: ClassVar[str] = "world"
     name: Any = None
     drive: Annotated[str, BeforeValidator(_drive_path)] | None = None
-    materials: dict[str, MaterialSchema] | None = None
+    materials: dict[str, Material] | None = None
     walls: Annotated[list[WallSchema], Field(min_length=1)]
     sonar: Annotated[dict, AfterValidator(_sonar)] | None = None
 
@@ -191,7 +170,7 @@ class WorldSchema(Schema):
         return self
 
     def named(self) -> dict[str, Material]:
-        return MATERIALS | {name: m.material() for name, m in (self.materials or {}).items()}
+        return MATERIALS | (self.materials or {})
 
 
 def world_from_dict(doc, path: str | Path | None = None) -> World:
@@ -204,7 +183,7 @@ def world_from_dict(doc, path: str | Path | None = None) -> World:
     path, world = doc.path, validate(WorldSchema, doc)
     named, walls = world.named(), []
     for i, w in enumerate(world.walls):
-        material = named[w.material] if isinstance(w.material, str) else w.material.material()
+        material = named[w.material] if isinstance(w.material, str) else w.material
         walls += [Wall(a, b, material, f"walls[{i}]") for a, b in zip(w.corners, w.corners[1:])]
     base = Path(path).parent if path is not None else Path(".")
     return World(

@@ -15,7 +15,8 @@ from pydantic import BeforeValidator, Field, PrivateAttr, ValidationInfo, model_
 
 from ..errors import InputError
 from ..logs import RobotProfile, load_robot
-from ..validation import Schema, fail, validate
+from ..logs.robots import Mount
+from ..validation import Positive, Schema, fail, validate
 from ..yamlfile import load_yaml
 from .poses import POSE_LOOKUPS
 
@@ -113,12 +114,6 @@ def _sentinels(values) -> tuple:
     return tuple(out)
 
 
-def _mount(value):
-    if not isinstance(value, list) or len(value) != 3:
-        raise fail(f"must be [x_mm, y_mm, heading_deg] (got {value!r})")
-    return tuple(value)
-
-
 Column = Annotated[str | int, BeforeValidator(_column)]
 Text = Annotated[str, Field(min_length=1)]
 
@@ -195,10 +190,9 @@ class Ranges(_Table):
 
 class SpecSchema(Schema):
     robot: Text | None = None
-    sonars: Annotated[list[Annotated[tuple[float, float, float], BeforeValidator(_mount)]],
-                      Field(min_length=1)] | None = None
+    sonars: Annotated[list[Mount], Field(min_length=1)] | None = None
     robot_name: Text | None = None
-    max_range_mm: Annotated[float, Field(gt=0)] | None = None
+    max_range_mm: Positive | None = None
     pose_lookup: Literal[POSE_LOOKUPS] = "interpolate"
     poses: Poses
     ranges: Ranges

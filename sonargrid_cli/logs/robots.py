@@ -11,7 +11,7 @@ from pydantic import BeforeValidator, Field, model_validator
 
 from ..errors import InputError
 from ..resources import CONFIGS_DIR
-from ..validation import Schema, fail, validate
+from ..validation import Positive, Schema, fail, numbers, validate
 from ..yamlfile import load_yaml
 
 ROBOTS_DIR = CONFIGS_DIR / "robots"
@@ -52,13 +52,7 @@ def _angle_conv(value, *, at=()):
     return float(value)
 
 
-def _mount(value):
-    if not isinstance(value, list) or len(value) != 3:
-        raise fail(f"must be [x_mm, y_mm, heading_deg] (got {value!r})")
-    return tuple(value)
-
-
-Positive = Annotated[float, Field(gt=0)]
+Mount = numbers(3, "[x_mm, y_mm, heading_deg]")
 
 
 class RobotSchema(Schema):
@@ -67,7 +61,7 @@ class RobotSchema(Schema):
     what: ClassVar[str] = "robot"
     name: str
     description: str = RobotProfile.description
-    sonars: Annotated[list[Annotated[tuple[float, float, float], BeforeValidator(_mount)]], Field(min_length=1)]
+    sonars: Annotated[list[Mount], Field(min_length=1)]
     used_sonars: list[Annotated[int, Field(ge=0)]] | None = None
     conversions: dict[str, float] = {}
     angle_conv_factor: Annotated[float, BeforeValidator(_angle_conv)] | None = None
@@ -92,12 +86,11 @@ class RobotSchema(Schema):
 
     def profile(self) -> RobotProfile:
         conversions = dict(self.conversions)
-        angle = self.angle_conv_factor or conversions.pop("angle", ARIA_DEFAULT_ANGLE_CONV)
-        fields = self.model_dump(exclude={"width_mm", "length_mm", "used_sonars", "conversions", "angle_conv_factor"})
-        return RobotProfile(**fields | {"sonars": tuple(self.sonars), "conversions": conversions,
-                                        "used_sonars": tuple(range(len(self.sonars)) if self.used_sonars is None
-                                                             else self.used_sonars),
-                                        "angle_conv_factor": float(angle)})
+        angle = conversions.pop("angle", self.angle_conv_factor or ARIA_DEFAULT_ANGLE_CONV)
+        used = range(len(self.sonars)) if self.used_sonars is None else self.used_sonars
+        return RobotProfile(**self.model_dump(exclude={"width_mm", "length_mm", "sonars", "used_sonars", "conversions",
+                                                       "angle_conv_factor"}), sonars=tuple(self.sonars),
+                            used_sonars=tuple(used), conversions=conversions, angle_conv_factor=float(angle))
 
 
 def available_robots() -> list[str]:

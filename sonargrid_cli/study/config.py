@@ -12,19 +12,13 @@ from pydantic import BeforeValidator, Field, ValidationInfo, model_validator
 from pydantic_core import PydanticCustomError
 
 from ..errors import InputError
-from ..formats.world import MaterialSchema
-from ..validation import Schema, fail, validate
+from ..formats.world import Material
+from ..validation import Schema, fail, short, validate
 from ..yamlfile import YamlDocument, load_yaml
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 MAX_CASES = 1000
 MAX_SEED = 2**63 - 1  # 19 digits: the case's directory name (seed-<k>) stays short
-
-
-def _short(v, limit: int = 40) -> str:
-    """``repr(v)`` cut to ``limit`` characters for a message (a 400-digit seed, a long list)."""
-    text = repr(v)
-    return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(text)} characters)"
 
 
 @dataclass(frozen=True)
@@ -70,13 +64,13 @@ def _file(value, info: ValidationInfo) -> Path:
 
 def _dirname(name):
     if not isinstance(name, str) or not _NAME_RE.match(name) or name in (".", ".."):
-        raise fail(f"must be a directory name of letters, digits, '.', '_', '-'; got {_short(name)}")
+        raise fail(f"must be a directory name of letters, digits, '.', '_', '-'; got {short(name)}")
     return name
 
 
 def _seed(s):
     if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED:
-        raise fail(f"must be a whole number in 0..{MAX_SEED} (a seed names the case's directory), got {_short(s)}")
+        raise fail(f"must be a whole number in 0..{MAX_SEED} (a seed names the case's directory), got {short(s)}")
     return s
 
 
@@ -110,7 +104,7 @@ class StudySchema(Schema):
     robot: Annotated[str, Field(min_length=1)] = "amigo-sh"
     jobs: Annotated[int, Field(ge=1, le=1024)] | None = None
     # material name -> keys, checked as a world file's are, so both refuse the same
-    materials: Annotated[dict[str, MaterialSchema], Field(min_length=1)] | None = None
+    materials: Annotated[dict[str, Material], Field(min_length=1)] | None = None
 
     @model_validator(mode="after")
     def _distinct(self, info: ValidationInfo):

@@ -27,13 +27,18 @@ def fail(reason: str, *at) -> PydanticCustomError:
 def numbers(n: int, shape: str, item=float):
     """A list of ``n`` numbers (each an ``item``) read as a tuple: ``numbers(2, "[x, y] in metres")``."""
     def check(value):
-        if not isinstance(value, list) or len(value) != n:
+        if not isinstance(value, (list, tuple)) or len(value) != n:
             raise fail(f"expected {shape} (got {short(value)})")
         return tuple(value)
     return Annotated[tuple[(item,) * n], BeforeValidator(check)]
 
 
 Positive = Annotated[float, Field(gt=0)]
+
+
+def as_tuple(value):
+    """A YAML list as the tuple a ``tuple[...]`` field wants (strict mode takes no list)."""
+    return tuple(value) if isinstance(value, list) else value
 
 
 def suggest(word, choices) -> str:

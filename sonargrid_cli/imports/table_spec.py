@@ -7,7 +7,7 @@ Every key is checked here, with its line, before any data file is read. See
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -212,7 +212,7 @@ class SpecSchema(Schema):
                     raise
                 raise fail(exc.reason, "robot") from None
             if self.max_range_mm is not None:
-                self._robot = replace(self._robot, max_range_mm=self.max_range_mm)
+                self._robot = self._robot.model_copy(update={"max_range_mm": self.max_range_mm})
         elif self.max_range_mm is None:
             raise fail("with 'sonars', give 'max_range_mm' too", "sonars")
         else:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, ClassVar
 
@@ -11,7 +10,7 @@ from pydantic import BeforeValidator, Field, model_validator
 
 from ..errors import InputError
 from ..resources import CONFIGS_DIR
-from ..validation import Positive, Schema, fail, numbers, validate
+from ..validation import Positive, Schema, as_tuple, fail, numbers, validate
 from ..yamlfile import load_yaml
 
 ROBOTS_DIR = CONFIGS_DIR / "robots"
@@ -23,29 +22,6 @@ ROBOTS_DIR = CONFIGS_DIR / "robots"
 ARIA_DEFAULT_ANGLE_CONV = 0.001534
 
 
-@dataclass(frozen=True)
-class RobotProfile:
-    """What the rest of the tool needs to know about one robot model."""
-
-    name: str
-    sonars: tuple[tuple[float, float, float], ...]  # (x_mm, y_mm, heading_deg) per sonar
-    used_sonars: tuple[int, ...]
-    conversions: dict = field(default_factory=dict)
-    radius_mm: float = 180.0
-    max_velocity_mm_s: float = 1000.0
-    max_rot_velocity_deg_s: float = 300.0
-    max_range_mm: float = 5000.0
-    sonar_cycle_ms: float = 40.0
-    description: str = ""
-    angle_conv_factor: float = ARIA_DEFAULT_ANGLE_CONV  # ARIA's AngleConvFactor, rad per unit (as ARIA reads)
-
-    def conversion(self, key: str) -> float:
-        """A conversion factor; ``"angle"`` is :attr:`angle_conv_factor`."""
-        if key == "angle":
-            return self.angle_conv_factor
-        return float(self.conversions[key])
-
-
 def _angle_conv(value, *, at=()):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
         raise fail(f"must be a positive finite number (got {value!r})", *at)
@@ -55,42 +31,50 @@ def _angle_conv(value, *, at=()):
 Mount = numbers(3, "[x_mm, y_mm, heading_deg]")
 
 
-class RobotSchema(Schema):
-    """A robot profile file; ``angle_conv_factor`` may also be given as ``conversions.angle``."""
+class RobotProfile(Schema):
+    """What the rest of the tool needs to know about one robot model (and the schema of its file)."""
 
     what: ClassVar[str] = "robot"
     name: str
-    description: str = RobotProfile.description
-    sonars: Annotated[list[Mount], Field(min_length=1)]
-    used_sonars: list[Annotated[int, Field(ge=0)]] | None = None
+    sonars: Annotated[tuple[Mount, ...], BeforeValidator(as_tuple), Field(min_length=1)]  # x_mm, y_mm, heading_deg
+    used_sonars: Annotated[tuple[Annotated[int, Field(ge=0)], ...], BeforeValidator(as_tuple)]  # default: all
     conversions: dict[str, float] = {}
-    angle_conv_factor: Annotated[float, BeforeValidator(_angle_conv)] | None = None
-    radius_mm: Positive = RobotProfile.radius_mm
+    radius_mm: Positive = 180.0
     width_mm: Positive | None = None  # documented, unused
     length_mm: Positive | None = None
-    max_velocity_mm_s: Positive = RobotProfile.max_velocity_mm_s
-    max_rot_velocity_deg_s: Positive = RobotProfile.max_rot_velocity_deg_s
-    max_range_mm: Positive = RobotProfile.max_range_mm
-    sonar_cycle_ms: Positive = RobotProfile.sonar_cycle_ms
+    max_velocity_mm_s: Positive = 1000.0
+    max_rot_velocity_deg_s: Positive = 300.0
+    max_range_mm: Positive = 5000.0
+    sonar_cycle_ms: Positive = 40.0
+    description: str = ""
+    # ARIA's AngleConvFactor, rad per unit (as ARIA reads); a file may give it as conversions.angle
+    angle_conv_factor: Annotated[float, BeforeValidator(_angle_conv)] = ARIA_DEFAULT_ANGLE_CONV
+
+    @model_validator(mode="before")
+    @classmethod
+    def _defaults(cls, data):
+        if isinstance(data, dict) and "used_sonars" not in data and isinstance(data.get("sonars"), list):
+            data = data | {"used_sonars": list(range(len(data["sonars"])))}
+        conversions = data.get("conversions") if isinstance(data, dict) else None
+        if isinstance(conversions, dict) and "angle" in conversions:
+            if "angle_conv_factor" in data:
+                raise fail("give angle_conv_factor or conversions.angle, not both", "angle_conv_factor")
+            angle = _angle_conv(conversions["angle"], at=("conversions", "angle"))
+            data = data | {"angle_conv_factor": angle, "conversions": {k: v for k, v in conversions.items() if k != "angle"}}
+        return data
 
     @model_validator(mode="after")
-    def _consistent(self):
-        for i, k in enumerate(self.used_sonars or ()):
+    def _used_sonars_exist(self):
+        for i, k in enumerate(self.used_sonars):
             if k >= len(self.sonars):
                 raise fail(f"sonar {k} is not on the robot (it has sonars 0-{len(self.sonars) - 1})", "used_sonars", i)
-        if "angle" in self.conversions:
-            if self.angle_conv_factor is not None:
-                raise fail("give angle_conv_factor or conversions.angle, not both", "angle_conv_factor")
-            _angle_conv(self.conversions["angle"], at=("conversions", "angle"))
         return self
 
-    def profile(self) -> RobotProfile:
-        conversions = dict(self.conversions)
-        angle = conversions.pop("angle", self.angle_conv_factor or ARIA_DEFAULT_ANGLE_CONV)
-        used = range(len(self.sonars)) if self.used_sonars is None else self.used_sonars
-        return RobotProfile(**self.model_dump(exclude={"width_mm", "length_mm", "sonars", "used_sonars", "conversions",
-                                                       "angle_conv_factor"}), sonars=tuple(self.sonars),
-                            used_sonars=tuple(used), conversions=conversions, angle_conv_factor=float(angle))
+    def conversion(self, key: str) -> float:
+        """A conversion factor; ``"angle"`` is :attr:`angle_conv_factor`."""
+        if key == "angle":
+            return self.angle_conv_factor
+        return float(self.conversions[key])
 
 
 def available_robots() -> list[str]:
@@ -105,4 +89,4 @@ def load_robot(name_or_path: str | Path) -> RobotProfile:
         if not path.is_file():
             raise InputError(None, f"robot profile: unknown robot {str(name_or_path)!r} (known: "
                              f"{', '.join(available_robots())}; or give a profile's .yaml path)")
-    return validate(RobotSchema, load_yaml(path, "robot")).profile()
+    return validate(RobotProfile, load_yaml(path, "robot"))

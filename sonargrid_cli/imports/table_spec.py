@@ -28,16 +28,6 @@ DELIMITERS = {",": ",", ";": ";", "tab": "\t", "whitespace": r"\s+"}
 
 
 @dataclass(frozen=True)
-class TableFile:
-    """One delimited text file: where it is and how to split it."""
-
-    path: Path
-    delimiter: str  # a pandas ``sep``
-    header: bool
-    comment: str | None
-
-
-@dataclass(frozen=True)
 class TableSpec:
     """A checked spec. Columns are header names (str) or 0-based positions (int)."""
 
@@ -118,11 +108,11 @@ Column = Annotated[str | int, BeforeValidator(_column)]
 Text = Annotated[str, Field(min_length=1)]
 
 
-class _Table(Schema):
-    """One delimited text file: where it is and how to split it."""
+class TableFile(Schema):
+    """One delimited text file: where it is (its ``file:``) and how to split it."""
 
-    file: Annotated[Path, BeforeValidator(_data_file)]
-    delimiter: Annotated[str, _one_of(DELIMITERS)] = DELIMITERS[","]
+    path: Annotated[Path, BeforeValidator(_data_file)] = Field(alias="file")
+    delimiter: Annotated[str, _one_of(DELIMITERS)] = DELIMITERS[","]  # a pandas ``sep``
     header: bool = True
     comment: Annotated[str, BeforeValidator(_comment)] | None = None
 
@@ -135,9 +125,6 @@ class _Table(Schema):
                 raise fail(f"names column {column!r}, but the file has no header line (header: false): "
                            "give a 0-based column number", "columns", *key)
         return self
-
-    def table(self) -> TableFile:
-        return TableFile(self.file, self.delimiter, self.header, self.comment)
 
 
 class PoseColumns(Schema):
@@ -153,7 +140,7 @@ class PoseUnits(Schema):
     th: Annotated[float, _one_of(ANGLE_UNITS)]
 
 
-class Poses(_Table):
+class Poses(TableFile):
     columns: PoseColumns
     units: PoseUnits
 
@@ -174,7 +161,7 @@ class RangeUnits(Schema):
     range: Annotated[float, _one_of(LENGTH_UNITS)]
 
 
-class Ranges(_Table):
+class Ranges(TableFile):
     columns: RangeColumns
     units: RangeUnits
     no_echo: Annotated[tuple, BeforeValidator(_sentinels)] = ()
@@ -231,8 +218,8 @@ def load_table_spec(path: str | Path) -> TableSpec:
     base = Path(path).parent
     spec = validate(SpecSchema, load_yaml(path, "import spec"), base=base)
     poses, ranges = spec.poses, spec.ranges
-    return TableSpec(Path(path), spec._robot, spec.pose_lookup, poses.table(), poses.columns.model_dump(),
-                     (poses.units.t, poses.units.xy, poses.units.th), ranges.table(), ranges.columns.t,
+    return TableSpec(Path(path), spec._robot, spec.pose_lookup, poses, poses.columns.model_dump(),
+                     (poses.units.t, poses.units.xy, poses.units.th), ranges, ranges.columns.t,
                      dict(sorted(ranges.columns.sonars.items())), (ranges.units.t, ranges.units.range),
                      ranges.no_echo, ranges.no_reading,
                      base / spec.robot if spec.robot is not None and Path(spec.robot).suffix else None)

@@ -49,8 +49,7 @@ def suggest(word, choices) -> str:
 class Schema(BaseModel):
     """A YAML mapping: strict types (a YAML string is no number), finite numbers, no unknown key."""
 
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True,
-                              populate_by_name=True, arbitrary_types_allowed=True)
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, frozen=True)
     what: ClassVar[str] = ""  # names the mapping in "unknown wall key"
 
     @model_validator(mode="before")

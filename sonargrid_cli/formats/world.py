@@ -117,12 +117,18 @@ def _within(v: float) -> float:
 Point = numbers(2, "[x, y] in metres", Annotated[float, AfterValidator(_within)])
 
 
+def _material(value):
+    if not isinstance(value, (str, dict)):
+        raise fail(f"expected a material's name or a mapping of its keys (got {value!r})")
+    return value
+
+
 class WallSchema(Schema):
     what: ClassVar[str] = "wall"
     from_: Point | None = Field(None, alias="from")
     to: Point | None = None
     points: Annotated[list[Point], Field(min_length=2)] | None = None
-    material: str | Material = "paint"
+    material: Annotated[str | Material, BeforeValidator(_material)] = "paint"
     name: Any = None
 
     @model_validator(mode="after")

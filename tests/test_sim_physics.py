@@ -6,7 +6,6 @@ bounds), and checks the spec's figures.
 """
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,7 +14,7 @@ from sonargrid_cli.logs.robots import load_robot
 from sonargrid_cli.resources import CONFIGS_DIR
 from sonargrid_cli.sim.beam import beam_table
 from sonargrid_cli.sim.sonar import build_scene, fire, fire_batch
-from sonargrid_cli.formats.sonar_params import SonarParams
+from sonargrid_cli.formats.sonar_params import SonarParams, params_with
 from sonargrid_cli.formats.world import load_world, world_from_dict
 
 CLEAN = SonarParams(p_outlier=0.0)  # outliers are tested on their own
@@ -95,7 +94,7 @@ def test_2_smooth_plane_seen_near_the_normal_and_lost_beyond_the_critical_angle(
 
 
 def test_2_a_more_sensitive_receiver_hears_the_third_sidelobe_close_by():
-    loud = replace(CLEAN, m0_db=60.0)
+    loud = params_with({"m0_db": 60.0}, CLEAN)
     for distance in (0.5, 1.0):
         assert detected(pings(wall_at(distance), (0, 0), 42, 300, loud), distance) >= 0.5
         assert (pings(wall_at(distance), (0, 0), 42, 300) < 5000).mean() <= 0.05

@@ -31,7 +31,7 @@ from ..geometry.grid import MAX_COORDINATE_M
 from ..se2 import in_frame
 from ..validation import Schema, fail, numbers, validate
 from ..yamlfile import YamlDocument, load_yaml
-from .sonar_params import params_with
+from .sonar_params import SonarParams
 
 CORNER_TOLERANCE_DEG = 10.0  # a wedge of 90 +- this is a retro-reflecting corner
 STRAIGHT_TOLERANCE_DEG = 10.0  # a wedge of 180 +- this is a straight joint: no vertex
@@ -153,18 +153,13 @@ def _drive_path(drive) -> str:
     return drive
 
 
-def _sonar(overrides: dict) -> dict:
-    params_with(overrides, error=lambda k, reason: fail(reason, *((k,) if k else ())))
-    return overrides
-
-
 class WorldSchema(Schema):
     what: ClassVar[str] = "world"
     name: Any = None
     drive: Annotated[str, BeforeValidator(_drive_path)] | None = None
     materials: dict[str, Material] | None = None
     walls: Annotated[list[WallSchema], Field(min_length=1)]
-    sonar: Annotated[dict, AfterValidator(_sonar)] | None = None
+    sonar: SonarParams | None = None  # overrides of the defaults: the World keeps the file's keys
 
     @model_validator(mode="after")
     def _named_materials(self):
@@ -196,7 +191,7 @@ def world_from_dict(doc, path: str | Path | None = None) -> World:
         walls=tuple(walls),
         name=str(world.name if world.name is not None else Path(path).stem if path else "world"),
         path=None if path is None else str(path),
-        sonar_overrides=dict(world.sonar or {}),
+        sonar_overrides=dict(doc.data.get("sonar") or {}),
         default_drive=None if world.drive is None else base / world.drive,
     )
 

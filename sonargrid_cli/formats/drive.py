@@ -25,10 +25,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Any, ClassVar, Union
+
+from pydantic import BeforeValidator, Discriminator, Field, Tag, model_validator
 
 from ..errors import InputError
 from ..geometry.grid import MAX_COORDINATE_M
 from ..se2 import check_pose
+from ..validation import Positive, Schema, fail, numbers, validate
 from ..yamlfile import YamlDocument, load_yaml
 from .path import advance
 
@@ -69,72 +73,86 @@ class Drive:
         return (self.doc or YamlDocument(self.path, None)).error(key, reason)
 
 
-_SEGMENT_KEYS = (
-    ({"forward_mm", "speed_mm_s"}, set(), "forward"),
-    ({"turn_deg", "rate_deg_s"}, set(), "turn"),
-    ({"v_mm_s", "w_deg_s", "duration_s"}, set(), "velocity"),
-    ({"pause_s"}, set(), "pause"),
-    ({"goto"}, {"speed_mm_s", "rate_deg_s"}, "goto"),
-)
+class Forward(Schema):
+    forward_mm: float  # negative: backwards
+    speed_mm_s: Positive
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        speed = math.copysign(self.speed_mm_s, self.forward_mm)
+        return [VelocityCommand(speed, 0.0, abs(self.forward_mm) / self.speed_mm_s)]
 
 
-def _value(value, key, doc: YamlDocument, positive=False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise doc.error(key, f"expected a number, got {value!r}")
-    if positive and value <= 0:
-        raise doc.error(key, "must be > 0")
-    return float(value)
+class Turn(Schema):
+    turn_deg: float  # + is CCW
+    rate_deg_s: Positive
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        return [VelocityCommand(0.0, math.copysign(self.rate_deg_s, self.turn_deg), abs(self.turn_deg) / self.rate_deg_s)]
 
 
-def _num(seg, name, key, doc: YamlDocument, positive=False) -> float:
-    return _value(seg[name], key + (name,), doc, positive)
+class Velocity(Schema):
+    v_mm_s: float
+    w_deg_s: float
+    duration_s: Positive
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        return [VelocityCommand(self.v_mm_s, self.w_deg_s, self.duration_s)]
 
 
-def _kind(seg, key, doc: YamlDocument) -> str:
-    if not isinstance(seg, dict):
-        raise doc.error(key, "expected a mapping")
-    for required, optional, kind in _SEGMENT_KEYS:
-        if required <= set(seg) <= required | optional:
-            return kind
-    shapes = "; ".join("{" + ", ".join(sorted(r) + [f"[{o}]" for o in sorted(opt)]) + "}"
-                       for r, opt, _ in _SEGMENT_KEYS)
-    raise doc.error(key, f"unknown segment {sorted(seg)} (one of: {shapes})")
+class Pause(Schema):
+    pause_s: Positive
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        return [VelocityCommand(0.0, 0.0, self.pause_s)]
 
 
-def _goto(seg, key, doc: YamlDocument, pose) -> list[VelocityCommand]:
-    """Turn toward ``seg['goto']`` from ``pose`` (x_m, y_m, th_rad), then drive to it."""
-    target = seg["goto"]
-    if not isinstance(target, list) or len(target) != 2:
-        raise doc.error(key + ("goto",), f"expected [x, y] in metres, got {target!r}")
-    gx, gy = (_value(v, key + ("goto", j), doc) for j, v in enumerate(target))
-    speed = _num(seg, "speed_mm_s", key, doc, positive=True) if "speed_mm_s" in seg else GOTO_SPEED_MM_S
-    rate = _num(seg, "rate_deg_s", key, doc, positive=True) if "rate_deg_s" in seg else GOTO_RATE_DEG_S
-    dx, dy = gx - pose[0], gy - pose[1]
-    dist = math.hypot(dx, dy)
-    out = []
-    if dist > _NO_MOTION:
-        turn = math.remainder(math.atan2(dy, dx) - pose[2], 2 * math.pi)
-        if abs(turn) > _NO_MOTION:
-            out.append(VelocityCommand(0.0, math.copysign(rate, turn), math.degrees(abs(turn)) / rate))
-        out.append(VelocityCommand(speed, 0.0, dist * 1000 / speed))
-    return out
+class Goto(Schema):
+    goto: numbers(2, "[x, y] in metres")
+    speed_mm_s: Positive = GOTO_SPEED_MM_S
+    rate_deg_s: Positive = GOTO_RATE_DEG_S
+
+    def commands(self, pose) -> list[VelocityCommand]:
+        """Turn toward the goal from ``pose`` (x_m, y_m, th_rad), then drive to it."""
+        dx, dy = self.goto[0] - pose[0], self.goto[1] - pose[1]
+        dist = math.hypot(dx, dy)
+        out = []
+        if dist > _NO_MOTION:
+            turn = math.remainder(math.atan2(dy, dx) - pose[2], 2 * math.pi)
+            if abs(turn) > _NO_MOTION:
+                out.append(VelocityCommand(0.0, math.copysign(self.rate_deg_s, turn),
+                                           math.degrees(abs(turn)) / self.rate_deg_s))
+            out.append(VelocityCommand(self.speed_mm_s, 0.0, dist * 1000 / self.speed_mm_s))
+        return out
 
 
-def _segment(seg, kind, key, doc: YamlDocument, pose) -> list[VelocityCommand]:
-    if kind == "goto":
-        return _goto(seg, key, doc, pose)
-    if kind == "forward":
-        dist = _num(seg, "forward_mm", key, doc)
-        speed = _num(seg, "speed_mm_s", key, doc, positive=True)
-        return [VelocityCommand(math.copysign(speed, dist), 0.0, abs(dist) / speed)]
-    if kind == "turn":
-        angle = _num(seg, "turn_deg", key, doc)
-        rate = _num(seg, "rate_deg_s", key, doc, positive=True)
-        return [VelocityCommand(0.0, math.copysign(rate, angle), abs(angle) / rate)]
-    if kind == "velocity":
-        return [VelocityCommand(_num(seg, "v_mm_s", key, doc), _num(seg, "w_deg_s", key, doc),
-                                _num(seg, "duration_s", key, doc, positive=True))]
-    return [VelocityCommand(0.0, 0.0, _num(seg, "pause_s", key, doc, positive=True))]
+SEGMENTS = {shape: ({k for k, f in shape.model_fields.items() if f.is_required()}, set(shape.model_fields))
+            for shape in (Forward, Turn, Velocity, Pause, Goto)}  # segment kind -> (required keys, all keys)
+
+
+def _kind(seg) -> str | None:
+    """The name of the segment kind whose keys ``seg`` has (the union's tag: no key of a file)."""
+    return next((shape.__name__ for shape, (required, keys) in SEGMENTS.items()
+                 if isinstance(seg, dict) and required <= set(seg) <= keys), None)
+
+
+Segment = Annotated[Union[tuple(Annotated[shape, Tag(shape.__name__)] for shape in SEGMENTS)], Discriminator(
+    _kind, custom_error_type="unknown_segment", custom_error_message="unknown segment, not one of: " + "; ".join(
+        "{" + ", ".join(sorted(r) + [f"[{o}]" for o in sorted(keys - r)]) + "}" for r, keys in SEGMENTS.values()))]
+
+
+class DriveSchema(Schema):
+    what: ClassVar[str] = "drive"
+    name: Any = None
+    start_pose: Annotated[tuple[float, float, float], BeforeValidator(check_pose)] = (0.0, 0.0, 0.0)
+    repeat: Annotated[int, Field(ge=1)] = 1
+    segments: Annotated[list[Segment], Field(min_length=1)]
+
+    @model_validator(mode="after")
+    def _not_too_many(self):
+        if self.repeat * len(self.segments) > MAX_DRIVE_SEGMENTS:
+            raise fail(f"{self.repeat} x {len(self.segments)} segments is more than {MAX_DRIVE_SEGMENTS:,} "
+                       "segments to drive", "repeat")
+        return self
 
 
 def drive_from_dict(doc, path: str | Path | None = None) -> Drive:
@@ -144,34 +162,16 @@ def drive_from_dict(doc, path: str | Path | None = None) -> Drive:
     """
     if not isinstance(doc, YamlDocument):
         doc = YamlDocument(path, doc)
-    path, data = doc.path, doc.data
-    if not isinstance(data, dict):
-        raise doc.error((), "a drive file must be a YAML mapping")
-    allowed = {"name", "start_pose", "repeat", "segments"}
-    unknown = sorted(set(data) - allowed, key=str)
-    if unknown:
-        raise doc.error((unknown[0],), f"unknown drive key (known: {', '.join(sorted(allowed))})")
-    try:
-        pose = check_pose(data.get("start_pose", [0.0, 0.0, 0.0]))
-    except ValueError as exc:
-        raise doc.error(("start_pose",), str(exc)) from None
-    repeat = data.get("repeat", 1)
-    if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
-        raise doc.error(("repeat",), f"expected a whole number >= 1, got {repeat!r}")
-    segments = data.get("segments")
-    if not isinstance(segments, list) or not segments:
-        raise doc.error(("segments",), "expected a non-empty list")
-    if repeat * len(segments) > MAX_DRIVE_SEGMENTS:
-        raise doc.error(("repeat",), f"{repeat} x {len(segments)} segments is more than {MAX_DRIVE_SEGMENTS:,} "
-                        "segments to drive")
-    kinds = [_kind(s, ("segments", i), doc) for i, s in enumerate(segments)]
+    path, drive = doc.path, validate(DriveSchema, doc)
+    pose, repeat = drive.start_pose, drive.repeat
     commands: list[VelocityCommand] = []
     segment_of: list[int] = []
     ideal = (pose[0], pose[1], math.radians(pose[2]))
     total_s = 0.0
     for n in range(repeat):
-        for i, (seg, kind) in enumerate(zip(segments, kinds)):
-            for c in _segment(seg, kind, ("segments", i), doc, ideal):
+        for i, seg in enumerate(drive.segments):
+            kind = type(seg).__name__.lower()
+            for c in seg.commands(ideal):
                 total_s += c.duration_s
                 where = f" (repeat {n + 1} of {repeat})" if repeat > 1 else ""
                 if total_s > MAX_DRIVE_S:
@@ -188,7 +188,7 @@ def drive_from_dict(doc, path: str | Path | None = None) -> Drive:
     return Drive(
         commands=tuple(commands),
         start_pose=pose,
-        name=str(data.get("name", Path(path).stem if path else "drive")),
+        name=str(drive.name if drive.name is not None else Path(path).stem if path else "drive"),
         path=None if path is None else str(path),
         segment_of=tuple(segment_of),
         doc=doc,

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, ClassVar
+
+from pydantic import BeforeValidator, Field, model_validator
 
 from ..errors import InputError
 from ..resources import CONFIGS_DIR
-from ..yamlfile import read_yaml_file
+from ..validation import Positive, Schema, as_tuple, fail, numbers, validate
+from ..yamlfile import load_yaml
 
 ROBOTS_DIR = CONFIGS_DIR / "robots"
 
@@ -19,38 +22,59 @@ ROBOTS_DIR = CONFIGS_DIR / "robots"
 ARIA_DEFAULT_ANGLE_CONV = 0.001534
 
 
-@dataclass(frozen=True)
-class RobotProfile:
-    """What the rest of the tool needs to know about one robot model."""
+def _angle_conv(value, *, at=()):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise fail(f"must be a positive finite number (got {value!r})", *at)
+    return float(value)
 
+
+Mount = numbers(3, "[x_mm, y_mm, heading_deg]")
+
+
+class RobotProfile(Schema):
+    """What the rest of the tool needs to know about one robot model (and the schema of its file)."""
+
+    what: ClassVar[str] = "robot"
     name: str
-    sonars: tuple[tuple[float, float, float], ...]  # (x_mm, y_mm, heading_deg) per sonar
-    used_sonars: tuple[int, ...]
-    conversions: dict = field(default_factory=dict)
-    radius_mm: float = 180.0
-    max_velocity_mm_s: float = 1000.0
-    max_rot_velocity_deg_s: float = 300.0
-    max_range_mm: float = 5000.0
-    sonar_cycle_ms: float = 40.0
+    sonars: Annotated[tuple[Mount, ...], BeforeValidator(as_tuple), Field(min_length=1)]  # x_mm, y_mm, heading_deg
+    used_sonars: Annotated[tuple[Annotated[int, Field(ge=0)], ...], BeforeValidator(as_tuple)]  # default: all
+    conversions: dict[str, float] = {}
+    radius_mm: Positive = 180.0
+    width_mm: Positive | None = None  # documented, unused
+    length_mm: Positive | None = None
+    max_velocity_mm_s: Positive = 1000.0
+    max_rot_velocity_deg_s: Positive = 300.0
+    max_range_mm: Positive = 5000.0
+    sonar_cycle_ms: Positive = 40.0
     description: str = ""
-    angle_conv_factor: float = ARIA_DEFAULT_ANGLE_CONV  # ARIA's AngleConvFactor, rad per unit (as ARIA reads)
+    # ARIA's AngleConvFactor, rad per unit (as ARIA reads); a file may give it as conversions.angle
+    angle_conv_factor: Annotated[float, BeforeValidator(_angle_conv)] = ARIA_DEFAULT_ANGLE_CONV
+
+    @model_validator(mode="before")
+    @classmethod
+    def _defaults(cls, data):
+        if isinstance(data, dict) and "used_sonars" not in data and isinstance(data.get("sonars"), list):
+            data = data | {"used_sonars": list(range(len(data["sonars"])))}
+        conversions = data.get("conversions") if isinstance(data, dict) else None
+        if isinstance(conversions, dict) and "angle" in conversions:
+            if "angle_conv_factor" in data:
+                raise fail("give angle_conv_factor or conversions.angle, not both", "angle_conv_factor")
+            angle = _angle_conv(conversions["angle"], at=("conversions", "angle"))
+            data = data | {"angle_conv_factor": angle, "conversions": {k: v for k, v in conversions.items() if k != "angle"}}
+        return data
+
+    @model_validator(mode="after")
+    def _used_sonars_exist(self):
+        for i, k in enumerate(self.used_sonars):
+            if k >= len(self.sonars):
+                raise fail(f"sonar {k} is not on the robot (it has sonars 0-{len(self.sonars) - 1})", "used_sonars", i)
+        return self
 
     def conversion(self, key: str) -> float:
         """A conversion factor; ``"angle"`` is :attr:`angle_conv_factor`."""
         if key == "angle":
             return self.angle_conv_factor
         return float(self.conversions[key])
-
-
-def _angle_conv(doc: dict) -> float:
-    """AngleConvFactor: ``angle_conv_factor`` (or ``conversions.angle``), else ARIA's default."""
-    conversions = doc.get("conversions") or {}
-    if "angle_conv_factor" in doc and "angle" in conversions:
-        raise ValueError("give angle_conv_factor or conversions.angle, not both")
-    value = doc.get("angle_conv_factor", conversions.get("angle", ARIA_DEFAULT_ANGLE_CONV))
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"angle_conv_factor must be a positive finite number, got {value!r}")
-    return float(value)
 
 
 def available_robots() -> list[str]:
@@ -65,30 +89,4 @@ def load_robot(name_or_path: str | Path) -> RobotProfile:
         if not path.is_file():
             raise InputError(None, f"robot profile: unknown robot {str(name_or_path)!r} (known: "
                              f"{', '.join(available_robots())}; or give a profile's .yaml path)")
-    doc = read_yaml_file(path, "robot")
-    if not isinstance(doc, dict):
-        raise InputError(path, "a robot file must be a YAML mapping")
-    try:
-        sonars = tuple(tuple(float(v) for v in mount) for mount in doc["sonars"])
-        if any(len(m) != 3 for m in sonars):
-            raise ValueError("each sonar needs [x_mm, y_mm, heading_deg]")
-        used = tuple(int(i) for i in doc.get("used_sonars", range(len(sonars))))
-        if any(not 0 <= i < len(sonars) for i in used):
-            raise ValueError("used_sonars names a sonar the robot does not have")
-        return RobotProfile(
-            name=str(doc["name"]),
-            sonars=sonars,
-            used_sonars=used,
-            conversions={k: v for k, v in dict(doc.get("conversions") or {}).items() if k != "angle"},
-            angle_conv_factor=_angle_conv(doc),
-            radius_mm=float(doc.get("radius_mm", 180)),
-            max_velocity_mm_s=float(doc.get("max_velocity_mm_s", 1000)),
-            max_rot_velocity_deg_s=float(doc.get("max_rot_velocity_deg_s", 300)),
-            max_range_mm=float(doc.get("max_range_mm", 5000)),
-            sonar_cycle_ms=float(doc.get("sonar_cycle_ms", 40)),
-            description=str(doc.get("description", "")),
-        )
-    except KeyError as exc:
-        raise InputError(path, f"bad robot profile: missing the key {exc}") from None
-    except (TypeError, ValueError) as exc:
-        raise InputError(path, f"bad robot profile: {exc}") from None
+    return validate(RobotProfile, load_yaml(path, "robot"))

@@ -1,0 +1,41 @@
+"""The recommendation on a run without a ground map, from the study's evidence, by hand."""
+
+import numpy as np
+import pandas as pd
+
+from sonargrid_cli.report.recommendation import most_reliable, recommend, recommendation_text
+
+
+def evidence():
+    rows = []
+    for judged, kind, within, worst, median in (("vsdns", "measure", 7, 0.30, 0.05), ("agreement_all", "measure", 8, 0.93, 0.047),
+                                                ("heldout_ll", "measure", 8, 0.40, 0.03), ("map_score", "static", 15, 0.01, 0.001)):
+        rows.append({"task": "loc_rms_mm", "judged": judged, "label": judged.upper(), "kind": kind, "origin": "x",
+                     "cases": 15, "spearman_median": 0.5, "spearman_worst": 0.1, "pick_top_median": median,
+                     "pick_top_worst": worst, "cases_within_top": within, "generalises": within == 15})
+    rows.append({**rows[0], "task": "nav_success", "judged": "entropy", "cases_within_top": 15})
+    return pd.DataFrame(rows)
+
+
+def test_the_most_reliable_measure_is_most_often_in_the_best_five_percent_then_the_best_worst_case():
+    # agreement_all and heldout_ll both reach 8 of 15; heldout_ll's worst pick (40%) beats 93%. The map
+    # score is a truth, never a recommendation; another task's rows do not count.
+    row = most_reliable(evidence(), ["vsdns", "agreement_all", "heldout_ll"])
+    assert row["judged"] == "heldout_ll"
+    assert most_reliable(evidence(), ["vsdns", "agreement_all"])["judged"] == "agreement_all"
+    assert most_reliable(evidence(), ["vsdns"])["judged"] == "vsdns"
+    assert most_reliable(evidence(), ["entropy"]) is None  # no evidence for it against localisation
+
+
+def test_the_recommended_point_is_the_measures_pick_and_the_text_says_how_far_it_carries():
+    results = pd.DataFrame({"point": [10, 11, 12, 13], "vsdns": [0.3, 0.1, np.nan, 0.2],
+                            "heldout_ll": [-0.9, -0.2, -0.5, np.nan]})
+    rec = recommend(results, evidence())
+    assert rec["measure"] == "heldout_ll" and rec["point"] == 11 and rec["value"] == -0.2  # higher is better
+    only_vsdns = recommend(results.drop(columns="heldout_ll"), evidence())
+    assert only_vsdns["measure"] == "vsdns" and only_vsdns["point"] == 11  # lower is better
+    text = recommendation_text(rec)
+    assert "point 11" in text and "within the best 5% in 8 of its 15 simulated cases" in text
+    assert "the best 40.0% at worst" in text and "simulated worlds, not from your robot" in text
+    assert "No measure found good maps in every case" in text
+    assert recommend(results, None) is None

@@ -1,6 +1,7 @@
 """The recommendation on a run without a ground map, from the study's evidence, by hand."""
 
 import numpy as np
+import pytest
 import pandas as pd
 
 from sonargrid_cli.report.recommendation import most_reliable, recommend, recommendation_text
@@ -39,3 +40,27 @@ def test_the_recommended_point_is_the_measures_pick_and_the_text_says_how_far_it
     assert "the best 40.0% at worst" in text and "simulated worlds, not from your robot" in text
     assert "No measure found good maps in every case" in text
     assert recommend(results, None) is None
+
+
+@pytest.mark.slow
+def test_a_report_without_a_ground_map_names_the_recommended_set(tmp_path):
+    """A real sweep of two logs with no truth: the report's truth section names the pick of the
+    measure the bundled study (configs/data/study/task.csv) found most reliable, and its map."""
+    from sonargrid_cli.report import build_report
+    from sonargrid_cli.report.recommendation import read_evidence
+    from sonargrid_cli.sweep import load_config, run_sweep
+
+    from .test_report import make_config
+
+    config = make_config(tmp_path, steps=40)
+    config.write_text(config.read_text().replace("truth: room.yaml\n", ""))
+    run_sweep(load_config(config), tmp_path / "run", progress=False)
+    outcome = build_report(tmp_path / "run", tmp_path / "report")
+    rec = outcome.summary["recommendation"]
+    frame = pd.read_parquet(tmp_path / "run" / "results.parquet")
+    want = recommend(frame, read_evidence())  # the bundled evidence, the run's own results
+    assert rec["measure"] == want["measure"] and rec["point"] == want["point"]
+    assert set(rec["params"]) >= {"p1", "p2", "p3", "p4", "p5"}
+    html = (tmp_path / "report" / "index.html").read_text()
+    assert f"Recommended parameter set: point {rec['point']}" in html and "simulated worlds" in html
+    assert (tmp_path / "report" / "figures" / "recommended.png").stat().st_size > 0

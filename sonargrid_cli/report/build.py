@@ -27,7 +27,8 @@ from .markdown import render_markdown
 from .peers import combinations, peers_section
 from .reproduction import reproduction_section
 from .run import PARAMETER_LABELS, MapSource, Run, open_run
-from .tables import best_by, params_text, tendencies, tendency_sentence, vsdns_tables
+from .recommendation import read_evidence, recommend, recommendation_text
+from .tables import best_by, params_text, point_params, tendencies, tendency_sentence, vsdns_tables
 from .truth_analysis import CONFOUND_FRACTION, GOOD_RHO, WEAK_RHO, truth_analysis
 
 #: Figure 6's common parameters (the paper's section 4).
@@ -305,7 +306,7 @@ class _Builder:
                        "the ground-free measures cannot be checked here."))
             rec = recommend(run.results, read_evidence())
             if rec is not None:
-                self.summary["recommendation"] = {**rec, "params": self.source.params_of(rec["point"])}
+                self.summary["recommendation"] = {**rec, "params": point_params(run, rec["position"])}
                 s.add(Text(recommendation_text(rec), "verdict"))
                 post = self.map_or_note(s, "the recommended set", lambda: self.source.for_point(rec["point"]))
                 if post is not None:

@@ -59,7 +59,7 @@ def recommend(results: pd.DataFrame, evidence: pd.DataFrame | None, task: str = 
     pick = int(np.argmax(oriented))  # first of ties: the sweep's order, as the study picks
     task_label = next(t.label for t in TASK_TRUTHS if t.key == task)
     return {"measure": measure.key, "label": measure.label, "task": task, "task_label": task_label,
-            "point": int(results["point"].iloc[pick]) if "point" in results else pick,
+            "point": int(results["point"].iloc[pick]) if "point" in results else pick, "position": pick,
             "value": float(values[pick]), "cases": int(row["cases"]),
             "cases_within_top": int(row["cases_within_top"]), "pick_top_median": float(row["pick_top_median"]),
             "pick_top_worst": float(row["pick_top_worst"]), "spearman_median": float(row["spearman_median"])}

@@ -64,3 +64,22 @@ def test_a_report_without_a_ground_map_names_the_recommended_set(tmp_path):
     html = (tmp_path / "report" / "index.html").read_text()
     assert f"Recommended parameter set: point {rec['point']}" in html and "simulated worlds" in html
     assert (tmp_path / "report" / "figures" / "recommended.png").stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_the_report_judges_the_measures_by_the_task_truth_where_the_run_has_it(tmp_path):
+    from sonargrid_cli.report import build_report
+    from sonargrid_cli.study.verdict import task_rows
+    from sonargrid_cli.sweep import load_config, run_sweep
+
+    from .test_sweep_run import make_config
+
+    run_sweep(load_config(make_config(tmp_path, steps=40, true_poses=True)), tmp_path / "run", progress=False)
+    outcome = build_report(tmp_path / "run", tmp_path / "report")
+    frame = pd.read_parquet(tmp_path / "run" / "results.parquet")
+    want = task_rows(frame, "this run")
+    assert {r["task"] for r in want} == {"loc_rms_mm", "loc_lost", "nav_success"}
+    got = outcome.summary["task"]
+    assert [(r["task"], r["judged"], r["pick_rank"]) for r in got] == [(r["task"], r["judged"], r["pick_rank"])
+                                                                        for r in want]
+    assert "Judged by what a robot can do with the map" in (tmp_path / "report" / "index.html").read_text()

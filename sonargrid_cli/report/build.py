@@ -27,6 +27,7 @@ from .markdown import render_markdown
 from .peers import combinations, peers_section
 from .reproduction import reproduction_section
 from .run import PARAMETER_LABELS, MapSource, Run, open_run
+from ..study.verdict import task_rows
 from .recommendation import read_evidence, recommend, recommendation_text
 from .tables import best_by, params_text, point_params, tendencies, tendency_sentence, vsdns_tables
 from .truth_analysis import CONFOUND_FRACTION, GOOD_RHO, WEAK_RHO, truth_analysis
@@ -363,6 +364,7 @@ class _Builder:
                     "the pick's rank by true score, and the verdict.",
                     ("measure", "better", "Spearman", "oriented", "vs Baron", "vs F1", "pick", "pick score",
                      "best score", "regret", "pick rank", "verdict"), tuple(rows)))
+        self.task_blocks(s)
         self.coverage_blocks(s, analysis)
         vs = self.summary.get("vsdns")
         if vs:
@@ -375,6 +377,27 @@ class _Builder:
                    f"{best['median_map_score']:.1f} and the worst {best['worst_map_score']:.1f}."))
         self.summary["truth"] = analysis
         return s
+
+    def task_blocks(self, s: Section) -> None:
+        """Where the results hold the task truth: each measure and static score judged by what a robot
+        does with the map (localisation, navigation), as the study judges them (``study.verdict``)."""
+        rows = task_rows(self.run.ok, "this run")
+        if not rows:
+            return
+        self.summary["task"] = rows
+        table = [(r["task"], r["label"], "static truth" if r["kind"] == "static" else r["origin"], r["spearman"],
+                  f"{r['pick_rank']} of {r['n_maps']}") for r in rows]
+        loc = sorted((r for r in rows if r["task"] == "loc_rms_mm" and r["kind"] == "measure"
+                      and r["spearman"] is not None), key=lambda r: (r["pick_rank"], -r["spearman"]))
+        if loc:
+            best = loc[0]
+            s.add(Text(f"Judged by what a robot can do with the map (spec metrics.md, Task truth): the measure "
+                       f"whose pick localises best is {best['label']} (its pick #{best['pick_rank']} of "
+                       f"{best['n_maps']} by localisation error, Spearman {best['spearman']:+.2f}); the map score's "
+                       "own verdict above may differ, and the task is the judge a robot would choose.", "verdict"))
+        s.add(Table("Each ground-free measure and static truth score against the task truth: its Spearman with "
+                    "the task score (oriented: + ranks the maps as the task does) and the task rank of the map it "
+                    "picks (1 = best).", ("task", "judged", "kind", "Spearman", "pick rank"), tuple(table)))
 
     def coverage_blocks(self, s: Section, analysis: dict) -> None:
         """The coverage confound: each measure against known_cells, partial and within-group Spearman."""

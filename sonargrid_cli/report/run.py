@@ -111,13 +111,14 @@ def _read_results(run_dir: Path) -> pd.DataFrame:
 
 def _empty_measures(frame: pd.DataFrame) -> list[str]:
     """Measure columns with no finite value over the points that did not fail and whose rule
-    computes them (VSDNS: Bayes only; ``ds_*``: Dempster-Shafer only)."""
+    computes them (VSDNS: Bayes only; ``ds_*``: Dempster-Shafer only). The localisation columns
+    are NaN by design where log b has no true poses (a real log): not a problem to warn of."""
     ok = frame["error"].isna() if "error" in frame else pd.Series(True, index=frame.index)
     fusion = (frame["fusion"].astype(str).str.split("+").str[0] if "fusion" in frame
               else pd.Series("bayes", index=frame.index))
     empty = []
     for column in _measure_columns():
-        if column not in frame:
+        if column not in frame or column.startswith("loc_"):
             continue
         rule = "bayes" if column.startswith("vsdns") else "dempster-shafer" if column.startswith("ds_") else None
         rows = ok & (fusion == rule) if rule else ok

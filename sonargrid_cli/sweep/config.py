@@ -444,9 +444,8 @@ def _parse_scalar_options(ctx: _Ctx, key: Key, v: Any, cls):
     if v is None:
         return cls()
     raw = _mapping(ctx, key, v)
-    allowed = tuple(_scalar_options(cls()))
-    _check_keys(ctx, key, raw, allowed, f"{dotted(key)} key")
     defaults = _scalar_options(cls())
+    _check_keys(ctx, key, raw, tuple(defaults), f"{dotted(key)} key")
     values = {}
     for name, value in raw.items():
         number = _number(ctx, (*key, name), value)

@@ -39,6 +39,7 @@ ctx.options["localisation"])`` with ``t = ctx.inputs["task_b"]``; navigation: ``
 from __future__ import annotations
 
 import json
+import math
 import threading
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +48,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..geometry import Grid
+from ..se2 import in_frame, out_of_frame, wrap_deg_array
 from ..metrics import heldout
 from ..metrics.heldout import HeldoutOptions, PredictionSet
 from ..metrics.localisation import LOCALISATION_COLUMNS, LocalisationOptions
@@ -72,20 +74,15 @@ def to_frame(x, y, th_deg, start_from, start_to, scale: float = 1.0):
     (``[x_m, y_m, th_deg]`` in the world, a header's ``start_pose``), in the frame of a log that
     started at ``start_to``; ``scale`` is the poses' length unit per metre (1000 for mm).
 
-    world = start_from (+) pose, result = inverse(start_to) (+) world, headings wrapped into
-    (-180, 180]; ``to_frame(*to_frame(x, y, th, s1, s2), s2, s1)`` gives the poses back.
-    (numpy only, on arrays: the frame algebra of ``se2``, not imported, so this module keeps
-    to the package's floor whichever module holds it.)
+    world = start_from (+) pose, result = inverse(start_to) (+) world (``se2``), headings wrapped
+    into (-180, 180]; ``to_frame(*to_frame(x, y, th, s1, s2), s2, s1)`` gives the poses back.
     """
     fx, fy, fth = (float(v) for v in start_from)
     tx, ty, tth = (float(v) for v in start_to)
-    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    c, s = np.cos(np.deg2rad(fth)), np.sin(np.deg2rad(fth))
-    wx, wy = fx * scale + c * x - s * y, fy * scale + s * x + c * y  # in the world
-    c, s = np.cos(np.deg2rad(tth)), np.sin(np.deg2rad(tth))
-    dx, dy = wx - tx * scale, wy - ty * scale
-    th = (np.asarray(th_deg, dtype=float) + fth - tth) % 360.0
-    return c * dx + s * dy, -s * dx + c * dy, np.where(th > 180.0, th - 360.0, th)
+    wx, wy = out_of_frame((fx * scale, fy * scale, math.radians(fth)), np.asarray(x, dtype=float),
+                          np.asarray(y, dtype=float))
+    px, py = in_frame((tx * scale, ty * scale, math.radians(tth)), wx, wy)
+    return px, py, wrap_deg_array(np.asarray(th_deg, dtype=float) + fth - tth)
 
 
 def task_inputs(log_b, log_a) -> tuple[dict[str, np.ndarray], dict]:

@@ -381,12 +381,10 @@ def test_every_rule_meets_the_fusion_interface(name):
         assert isinstance(built, rules.FusedMap)
         assert built.posterior().shape == ROW_GRID.shape and built.part_posterior(1).shape == ROW_GRID.shape
         assert set(built.measures()) == set(rule.measures)
-    if not rule.batched:
-        with pytest.raises(ParameterError, match="one parameter set at a time"):
-            rule.build_many(table, models)
-        return
-    many = rule.build_many(table, models, parts=2)
+    many = rule.build_many(table, models, parts=2)  # one pass, or a stack of single builds
     assert isinstance(many, rules.FusedMaps)
+    assert many.posteriors().shape == (2, *ROW_GRID.shape)
+    assert (many.moments is None) == (one[0].moments is None)
     for k, built in enumerate(one):
         np.testing.assert_array_equal(many.posteriors()[k], built.posterior())
         np.testing.assert_array_equal(many.part_posteriors(1)[k], built.part_posterior(1))

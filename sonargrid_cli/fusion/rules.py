@@ -4,8 +4,8 @@ Every rule's :meth:`FusionRule.build` takes a geometry table and a sensor model 
 returns a :class:`FusedMap`: ``posterior()`` (the probability map shown and scored),
 ``part_posterior(part)`` (the map of the interleaved parts), ``moments`` (the per-cell
 sums VSDNS needs, or None when the rule keeps none) and ``measures()`` (the rule's own
-ground-free numbers, e.g. Dempster-Shafer's conflict); a rule that batches also has
-:meth:`FusionRule.build_many`, returning :class:`FusedMaps`. Nothing downstream branches on
+ground-free numbers, e.g. Dempster-Shafer's conflict); :meth:`FusionRule.build_many`
+returns K sets' :class:`FusedMaps`, in one pass where the rule has a batched kernel. Nothing downstream branches on
 the rule (as Cartographer's range-data inserters; conventions.md section 6).
 
 - ``bayes``: summed log-odds (the paper's; ``bayes.build_map``), the default;
@@ -91,22 +91,53 @@ class FusionRule:
     uses_model: bool = True
 
     def build(self, table, model, parts: int = 1, moments: bool = True, **options):
+        return self.build_fn(table, model, parts, moments, **self._options(options))
+
+    def _options(self, options: Mapping[str, bool]) -> dict:
         unknown = sorted(set(options) - set(self.options))
         if unknown:
             raise ParameterError(f"fusion {self.name!r} has no option {unknown[0]!r}"
                                  f"{' (its options: ' + ', '.join(self.options) + ')' if self.options else ''}")
-        return self.build_fn(table, model, parts, moments, **{**self.options, **options})
+        return {**self.options, **options}
 
     @property
     def batched(self) -> bool:
-        """Whether the rule builds K parameter sets in one pass (:meth:`build_many`)."""
+        """Whether the rule builds K parameter sets in one pass over the table (its own ``build_many_fn``)."""
         return self.build_many_fn is not None
 
-    def build_many(self, table, models, parts: int = 1, moments: bool = True):
-        """:meth:`build` of each of ``models`` (one model, any parameters) in one pass over ``table``."""
-        if self.build_many_fn is None:
-            raise ParameterError(f"fusion {self.name!r} builds one parameter set at a time")
-        return self.build_many_fn(table, models, parts, moments)
+    def build_many(self, table, models, parts: int = 1, moments: bool = True, **options):
+        """:meth:`build` of each of ``models`` (one model, any parameters), set axis first: in one
+        pass over ``table`` where the rule batches, else as a stack of single builds, so every
+        caller has one path whatever the rule."""
+        if self.build_many_fn is not None:
+            return self.build_many_fn(table, models, parts, moments, **self._options(options))
+        return StackedMaps(tuple(self.build(table, m, parts, moments, **options) for m in models))
+
+
+@dataclass(frozen=True)
+class StackedMaps:
+    """K :class:`FusedMap` as one :class:`FusedMaps` (a rule without a batched pass)."""
+
+    maps: tuple
+
+    def posteriors(self) -> np.ndarray:
+        return np.stack([m.posterior() for m in self.maps])
+
+    def part_posteriors(self, part: int) -> np.ndarray:
+        return np.stack([m.part_posterior(part) for m in self.maps])
+
+    @property
+    def moments(self):
+        each = [m.moments for m in self.maps]
+        return None if any(x is None for x in each) else tuple(np.stack(x) for x in zip(*each))
+
+    @property
+    def sampled_cells(self) -> np.ndarray:
+        return np.array([m.sampled_cells for m in self.maps], dtype=np.int64)
+
+    def measures(self) -> dict:
+        each = [m.measures() for m in self.maps]
+        return {name: np.array([x[name] for x in each], dtype=np.float64) for name in (each[0] if each else {})}
 
 
 def _bayes(table, model, parts, moments):

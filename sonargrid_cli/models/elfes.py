@@ -62,16 +62,15 @@ def elfes_reading(s, free, half_beam, epsilon, r_min, empty_weight, occupied_wei
 def elfes_cell(r, alpha, c, k):
     """P(s|O) of a cell (r cells, alpha degrees) from ``elfes_reading``'s values, column ``k`` of ``c``."""
     angular = 1.0 - alpha * alpha * c[6, k]  # E_a = O_a, 1 - (alpha / half_beam)^2
-    if angular <= 0.0:
-        return 0.5
     d = abs(r - c[0, k])
-    if d <= c[1, k]:
-        x = d * c[2, k]
-        return 0.5 + c[8, k] * (1.0 - x * x) * angular
-    if c[3, k] <= r < c[4, k]:
-        x = (r - c[3, k]) * c[5, k]
-        return 0.5 - c[7, k] * (1.0 - x * x) * angular
-    return 0.5
+    in_occupied = d <= c[1, k]
+    x_occupied = d * c[2, k]
+    x_empty = (r - c[3, k]) * c[5, k]
+    value = (0.5 + c[8, k] * (1.0 - x_occupied * x_occupied) * angular if in_occupied
+             else 0.5 - c[7, k] * (1.0 - x_empty * x_empty) * angular)
+    # selected without a branch, for vector code on AVX2 (see models/proposed.py)
+    inside = (angular > 0.0) & (in_occupied | ((c[3, k] <= r) & (r < c[4, k])))
+    return value if inside else 0.5
 
 
 @dataclass(frozen=True)

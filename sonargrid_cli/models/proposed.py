@@ -39,17 +39,18 @@ def proposed_reading(s, free, p1, p2, p3, p4, p5, out):
 
 @njit(cache=True)
 def proposed_cell(r, alpha, c, k):
-    """P(s|O) of a cell at distance r (cells) and angle alpha (degrees), from ``proposed_reading``'s values, column ``k`` of ``c``."""
-    if alpha > c[7, k]:
-        return 0.5
+    """P(s|O) of a cell at distance r (cells) and angle alpha (degrees), from ``proposed_reading``'s values, column ``k`` of ``c``.
+
+    Both regions' values are computed and one is selected, without a branch, so that the
+    batched kernel's loop over K sets becomes vector code on AVX2 as on AVX-512 (the
+    branchy form ran 1.5x slower there); the selected value is the same float.
+    """
     d = abs(r - c[0, k])
-    if d <= c[1, k]:
-        on_axis = c[3, k] - c[2, k] * d
-    elif r < c[6, k]:
-        on_axis = c[4, k] + c[5, k] * r
-    else:
-        return 0.5
-    return (c[7, k] - alpha) * c[8, k] * (on_axis - 0.5) + 0.5
+    in_region1 = d <= c[1, k]
+    on_axis = (c[3, k] - c[2, k] * d) if in_region1 else (c[4, k] + c[5, k] * r)
+    value = (c[7, k] - alpha) * c[8, k] * (on_axis - 0.5) + 0.5
+    inside = (in_region1 | (r < c[6, k])) & (alpha <= c[7, k])
+    return value if inside else 0.5
 
 
 @dataclass(frozen=True)

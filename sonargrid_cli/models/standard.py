@@ -38,14 +38,12 @@ def standard_cell(r, alpha, c, k):
     maximum range R gets 0.5: eqs. 1-4 are not defined there ((R - r)/R < 0 would put
     P(s|O) outside [0, 1]).
     """
-    if alpha > c[3, k] or r >= c[5, k]:
-        return 0.5
     strength = ((c[5, k] - r) * c[6, k] + (c[3, k] - alpha) * c[4, k]) / 2.0
-    if abs(r - c[0, k]) <= c[1, k]:
-        return strength * c[7, k]
-    if r < c[2, k]:
-        return 1.0 - strength
-    return 0.5
+    in_region1 = abs(r - c[0, k]) <= c[1, k]
+    value = strength * c[7, k] if in_region1 else 1.0 - strength
+    # selected without a branch, for vector code on AVX2 (see proposed_cell)
+    inside = (alpha <= c[3, k]) & (r < c[5, k]) & (in_region1 | (r < c[2, k]))
+    return value if inside else 0.5
 
 
 @dataclass(frozen=True)

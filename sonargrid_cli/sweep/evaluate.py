@@ -1,9 +1,10 @@
 """Sweep points: build their maps and compute every measure. Runs inside the workers.
 
-Points fused by Bayes or Dempster-Shafer are evaluated in batches of one rule, one
-model and one cone (the rule's ``build_many``: one pass over each table per extent, the
-cheap measures over the batch's stack of maps by ``metrics.batched``); HIMM point by point (:func:`evaluate_point`, also the reference
-the batched rows equal).
+Points are evaluated in batches of one rule, one model and one cone: the rule's
+``build_many`` (one pass over each table per extent for Bayes and Dempster-Shafer, a
+stack of single builds for HIMM), then every measure over the batch's stack of maps
+(``metrics.batched`` and the families of ``sweep.measures``). One path: a point alone
+(:func:`evaluate_point`) is a batch of one.
 """
 
 from __future__ import annotations
@@ -24,17 +25,7 @@ from ..fusion import rules
 from ..fusion.bayes import batch_size, build_maps
 from ..metrics import batched
 from ..metrics import (
-    baron_correlation,
-    derivative_noise,
-    derivative_noise_known,
-    literal_vsdns_from_moments,
-    map_agreement,
-    map_score,
-    mean_entropy,
-    occupied_agreement,
-    occupied_f1,
     split_truth,
-    vsdns_from_moments,
 )
 from ..models import make_model
 from . import measures
@@ -274,13 +265,11 @@ def _evaluate_one(tables, model, params, truth, threshold, window, fusion, ctx=N
 
 
 def _batches(items, n_cells: int):
-    """The points of ``items`` under a batched rule whose model accepts them, as batches of one
-    rule, one model and one cone (rows beyond a batch's widest cone are skipped), at most
+    """The points of ``items`` whose model accepts them, as batches of one rule, one model and
+    one cone (rows beyond a batch's widest cone are skipped), at most
     ``fusion.bayes.batch_size`` each: ``(fusion, [(point, model), ...])``."""
     groups: dict[tuple, list] = {}
     for point, params, model_name, fusion in items:
-        if not rules.parse_label(fusion)[0].batched:
-            continue
         try:
             model = make_model(model_name, **_own(params))
         except Exception:  # left to evaluate_point, which records why
@@ -293,9 +282,9 @@ def _batches(items, n_cells: int):
 
 
 def _evaluate_batch(tables, fusion, group, truth, threshold, window, ctx=None) -> dict[int, tuple[dict, np.ndarray]]:
-    """:func:`evaluate_point` of a batch of points of one rule (``(point, model)`` pairs of one
-    model), row for row; the batch's time is shared out evenly in ``build_ms``. If the batch
-    fails (e.g. a cone wider than the table), the points are left to :func:`evaluate_point`."""
+    """Every measure of a batch of points of one rule (``(point, model)`` pairs of one model),
+    one row each; the batch's time is shared out evenly in ``build_ms``. If the batch fails
+    (e.g. a cone wider than the table), the points are left to :func:`evaluate_point`."""
     start = time.perf_counter()
     points, models = [p for p, _ in group], [m for _, m in group]
     try:
@@ -303,22 +292,24 @@ def _evaluate_batch(tables, fusion, group, truth, threshold, window, ctx=None) -
     except Exception:
         return {}
     build_ms = (time.perf_counter() - start) * 1000.0 / len(points)
-    out = {}
-    for k, point in enumerate(points):
-        row = {name: kind(values[k]) for name, (kind, values) in columns.items()}
-        row["build_ms"] = build_ms
-        row["error"] = None
-        out[point] = (row, post_a[k])
-    return out
+    return {point: (_row(columns, k, build_ms), post_a[k]) for k, point in enumerate(points)}
+
+
+def _row(columns: dict, k: int, build_ms: float) -> dict:
+    """Set ``k``'s row of a batch's ``columns``."""
+    row = {name: kind(values[k]) for name, (kind, values) in columns.items()}
+    row["build_ms"] = build_ms
+    row["error"] = None
+    return row
 
 
 def _batch_measures(tables, fusion, models, truth, threshold, window, ctx=None) -> tuple[dict, np.ndarray]:
     """Every measure column of K maps of one rule, name -> (int or float, (K,) values), and map a's stack.
 
     ``ctx``: the measure families' prepared inputs (``measures.load_context``), required."""
-    rule = rules.parse_label(fusion)[0]
+    rule, options = rules.parse_label(fusion)
     table = tables["a"]
-    evidence = rule.build_many(table, models, 2, True)
+    evidence = rule.build_many(table, models, 2, True, **options)
     post_a = evidence.posteriors()
     n_readings = table.n_readings
     k = len(models)
@@ -342,7 +333,7 @@ def _batch_measures(tables, fusion, models, truth, threshold, window, ctx=None) 
     families, ctx = _families(ctx, truth)
     columns.update(_family_values(families, "", lambda f: f.many(ctx, post_a, parts)))
     if "b" in tables:
-        post_b = rule.build_many(tables["b"], models, 1, False).posteriors()
+        post_b = rule.build_many(tables["b"], models, 1, False, **options).posteriors()
         agree, occupied = batched.both_agreements_many(post_a, post_b, threshold)
         columns.update(agree_positive=(int, agree.positive), agree_negative=(int, agree.negative),
                        agreement=(float, agree.agreement), agree_only_a=(int, agree.only_a),
@@ -381,75 +372,23 @@ def _family_values(families, needs: str, score) -> dict:
     return out
 
 
-def _family_row(families, needs: str, ctx, post, parts) -> dict:
-    out = {}
-    for family in families:
-        if family.needs == needs:
-            values = family.one(ctx, post, parts)
-            out.update({name: float(values[name]) for name in family.columns})
-    return out
-
-
 def _known(maps: np.ndarray) -> np.ndarray:
     return np.count_nonzero((maps != 0.5).reshape(maps.shape[0], -1), axis=1)
 
 
 def evaluate_point(tables: dict[str, GeometryTable], model_name: str, params: dict, truth, threshold: float,
                    window, fusion: str = "bayes", ctx: MeasureContext | None = None) -> tuple[dict, np.ndarray]:
-    """Every measure of one parameter set under one fusion rule (label, e.g. ``himm+gro``):
-    the paper's three, the extra ones, the rule's own, and the true scores.
-
-    ``ctx`` holds the measure families' prepared inputs (``measures.load_context``), required.
+    """Every measure of one parameter set under one fusion rule (label, e.g. ``himm+gro``), as a
+    batch of one: the paper's three, the extra ones, the families', the rule's own, and the
+    true scores. ``ctx`` holds the families' prepared inputs (``measures.load_context``), required.
 
     VSDNS needs the per-cell sums of P(s|O) - 0.5, which only the Bayes rule keeps: NaN
     under the others.
     """
     start = time.perf_counter()
-    model = make_model(model_name, **params)
-    rule, options = rules.parse_label(fusion)
-    evidence = rule.build(tables["a"], model, parts=2, **options)
-    post_a = evidence.posterior()
-    n_readings = tables["a"].n_readings
-    noise_total, noise_mean = derivative_noise(post_a, window)
-    parts = (evidence.part_posterior(0), evidence.part_posterior(1))
-    halves = map_agreement(*parts, threshold)
-    moments = evidence.moments
-    row = {
-        "vsdns": np.nan if moments is None else literal_vsdns_from_moments(*moments, n_readings),
-        "vsdns_seen": np.nan if moments is None else vsdns_from_moments(*moments),
-        "noise_total": noise_total,
-        "noise_mean": noise_mean,
-        "noise_known": derivative_noise_known(post_a, window),
-        "entropy": mean_entropy(post_a),
-        "half_agreement": halves.agreement,
-        "known_cells": int(np.count_nonzero(post_a != 0.5)),
-        "sampled_cells": evidence.sampled_cells,
-        "n_readings": int(n_readings),
-    }
-    families, ctx = _families(ctx, truth)
-    row.update(_family_row(families, "", ctx, post_a, parts))
-    if "b" in tables:
-        post_b = rule.build(tables["b"], model, moments=False, **options).posterior()
-        agree = map_agreement(post_a, post_b, threshold)
-        occupied = occupied_agreement(post_a, post_b, threshold)
-        row.update(agree_positive=agree.positive, agree_negative=agree.negative, agreement=agree.agreement,
-                   agree_only_a=agree.only_a, agree_only_b=agree.only_b,
-                   agreement_all=occupied.agreement_all, agree_occupied=occupied.agree_occupied,
-                   disagree_occupied=occupied.disagree_occupied,
-                   known_cells_b=int(np.count_nonzero(post_b != 0.5)))
-        row.update(_family_row(families, "b", ctx, post_a, parts))
-    if truth is not None:
-        occupied, observable = split_truth(truth)
-        row.update(map_score=map_score(post_a, occupied, observable),
-                   map_score_all=map_score(post_a, occupied),
-                   baron=baron_correlation(post_a, occupied, observable),
-                   occupied_f1=occupied_f1(post_a, occupied, threshold, observable=observable),
-                   observable_cells=int(np.count_nonzero(observable)))
-        row.update(_family_row(families, "truth", ctx, post_a, parts))
-    row.update(evidence.measures())
-    row["build_ms"] = (time.perf_counter() - start) * 1000.0
-    row["error"] = None
-    return row, post_a
+    columns, post_a = _batch_measures(tables, fusion, [make_model(model_name, **params)], truth, threshold,
+                                      window, ctx)
+    return _row(columns, 0, (time.perf_counter() - start) * 1000.0), post_a[0]
 
 
 def task_table_dirs(run_dir: Path, keys) -> dict[str, str]:

@@ -19,8 +19,8 @@ Preparation (the sweep's process, :func:`save_measure_inputs`, called by ``prepa
 Scoring (the workers, :data:`FAMILIES`): each :class:`Family` has ``needs`` (as a results
 column's: ``""``, ``"b"``, ``"truth"``), its ``columns`` (names in ``evaluate.RESULT_COLUMNS``),
 ``many(ctx, maps, parts) -> {name: (K,) array}`` run by ``evaluate._batch_measures`` on a
-batch's stack, and ``one(ctx, map, parts) -> {name: float}`` run by ``evaluate.evaluate_point``
-(the reference the batched rows must equal). ``ctx`` is a :class:`MeasureContext`: the grid,
+batch's stack (a point alone is a batch of one; the readable per-map definitions are
+``metrics``' public functions, the tests' references). ``ctx`` is a :class:`MeasureContext`: the grid,
 the truth split into ``occupied`` / ``observable``, the loaded inputs by directory name
 (``ctx.inputs["task_b"]`` is a dict of the arrays above, memory-mapped), and the families'
 options (``ctx.options["heldout"]`` a ``HeldoutOptions``).
@@ -217,7 +217,6 @@ class Family:
     needs: str
     columns: tuple[str, ...]
     many: Callable[[MeasureContext, np.ndarray, tuple], dict]
-    one: Callable[[MeasureContext, np.ndarray, tuple], dict]
 
 
 def _truth_many(ctx, maps, parts):
@@ -227,29 +226,10 @@ def _truth_many(ctx, maps, parts):
             "truth_ll": batched.truth_ll_many(maps, ctx.occupied, ctx.observable)}
 
 
-def _truth_one(ctx, p, parts):
-    from ..metrics import truth_auc, truth_ll
-
-    return {"truth_auc": truth_auc(p, ctx.occupied, ctx.observable),
-            "truth_ll": truth_ll(p, ctx.occupied, ctx.observable)}
-
-
 def _heldout_many(ctx, maps, parts):
     pset, opts = ctx.inputs["heldout_b"], ctx.options["heldout"]
     auc, ll = heldout.heldout_many(maps, pset)
     return {"heldout_auc": auc, "heldout_ll": ll, "forward_ll": heldout.forward_ll_many(maps, pset, opts)}
-
-
-def _heldout_one(ctx, p, parts):
-    pset, opts = ctx.inputs["heldout_b"], ctx.options["heldout"]
-    auc, ll = heldout.heldout_scores(p, pset)
-    return {"heldout_auc": auc, "heldout_ll": ll, "forward_ll": _forward_one(p, pset, opts)}
-
-
-def _forward_one(p, pset, opts, part=None) -> float:
-    """One map's forward_ll by the compiled pass (K = 1): the readable ``heldout.forward_ll``, a
-    Python loop over the readings' bins, would take seconds per point (it is the tests' reference)."""
-    return float(heldout.forward_ll_many(np.asarray(p)[None], pset, opts, part=part)[0])
 
 
 def _halves_many(ctx, maps, parts):
@@ -258,14 +238,6 @@ def _halves_many(ctx, maps, parts):
     even, odd = parts
     auc = (heldout.heldout_many(even, pset, part=1)[0] + heldout.heldout_many(odd, pset, part=0)[0]) / 2.0
     ll = (heldout.forward_ll_many(even, pset, opts, part=1) + heldout.forward_ll_many(odd, pset, opts, part=0)) / 2.0
-    return {"heldout_halves_auc": auc, "forward_halves_ll": ll}
-
-
-def _halves_one(ctx, p, parts):
-    pset, opts = ctx.inputs["heldout_halves"], ctx.options["heldout"]
-    even, odd = parts
-    auc = (heldout.heldout_scores(even, pset, part=1)[0] + heldout.heldout_scores(odd, pset, part=0)[0]) / 2.0
-    ll = (_forward_one(even, pset, opts, part=1) + _forward_one(odd, pset, opts, part=0)) / 2.0
     return {"heldout_halves_auc": auc, "forward_halves_ll": ll}
 
 
@@ -295,19 +267,13 @@ def _navigation_many(ctx, maps, parts):
     return navigation_scores(maps, ctx.occupied, ctx.observable, ctx.grid.resolution, ctx.options["navigation"])
 
 
-def _one_of(many):
-    """A family's per-map score as its batched one on a stack of one map (the batched kernels
-    are the only implementation the sweep runs; the readable references live in the tests)."""
-    return lambda ctx, p, parts: {k: float(v[0]) for k, v in many(ctx, np.asarray(p)[None], parts).items()}
-
-
 #: The families, in results-column order (their columns are in ``evaluate.RESULT_COLUMNS``).
 FAMILIES: tuple[Family, ...] = (
-    Family("halves", "", ("heldout_halves_auc", "forward_halves_ll"), _halves_many, _halves_one),
-    Family("heldout", "b", ("heldout_auc", "heldout_ll", "forward_ll"), _heldout_many, _heldout_one),
-    Family("localisation", "b", LOCALISATION_COLUMNS, _localisation_many, _one_of(_localisation_many)),
-    Family("truth_rank", "truth", ("truth_auc", "truth_ll"), _truth_many, _truth_one),
-    Family("navigation", "truth", NAVIGATION_COLUMNS, _navigation_many, _one_of(_navigation_many)),
+    Family("halves", "", ("heldout_halves_auc", "forward_halves_ll"), _halves_many),
+    Family("heldout", "b", ("heldout_auc", "heldout_ll", "forward_ll"), _heldout_many),
+    Family("localisation", "b", LOCALISATION_COLUMNS, _localisation_many),
+    Family("truth_rank", "truth", ("truth_auc", "truth_ll"), _truth_many),
+    Family("navigation", "truth", NAVIGATION_COLUMNS, _navigation_many),
 )
 
 

@@ -9,11 +9,11 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from sonargrid_cli.errors import ParameterError
-from sonargrid_cli.fusion.dempster import accumulate_ds, build_ds_map, combine, masses_from_p
+from sonargrid_cli.fusion import walk
+from sonargrid_cli.fusion.dempster import build_ds_map, combine, ds_update, masses_from_p
 from sonargrid_cli.fusion.himm import build_himm_map
 from sonargrid_cli.geometry import Grid, Readings, build_table
 from sonargrid_cli.models import ParameterizedModel, StandardModel
-from sonargrid_cli.models.evaluate import specialise
 
 from .reference import proposed_p
 
@@ -197,8 +197,9 @@ def test_ds_kernel_counts_total_conflict_and_keeps_the_cell():
     masses[0, cell] = (1.0, 0.0, 0.0)
     conflict, updates, events = np.zeros((1, ROW_GRID.n_cells)), np.zeros((1, ROW_GRID.n_cells), np.int64), \
         np.zeros(1, np.int64)
-    specialise(accumulate_ds, model)(model.params(), 15.0, 0.5, table.offsets, table.cell, table.r, table.alpha,
-                  table.s, table.free, table.cycle, 1, masses, conflict, updates, events)
+    walk.specialise(walk.walk_one, model, ds_update)(model.params(), 15.0, 0.5, table.offsets, table.cell, table.r,
+                                                    table.alpha, table.s, table.free, table.cycle, 1,
+                                                    (masses, conflict, updates, events, 1))
     assert events[0] == 1
     assert masses[0, cell].tolist() == [1.0, 0.0, 0.0]  # the cell keeps its masses
     assert conflict[0, cell] == 1.0 and updates[0, cell] == 1
@@ -344,7 +345,7 @@ def test_himm_refuses_a_table_too_narrow():
 def test_batched_ds_kernel_counts_total_conflict_as_the_per_set_kernel():
     # called with max_occupied = 1 (the class refuses it): the first reading (s = 0.25 cells)
     # gives the sensor's own cell P = 1, certain O; the second (s = 8 cells) P = 0, certain E: K = 1
-    from sonargrid_cli.fusion.dempster import accumulate_ds_many
+    from sonargrid_cli.fusion.dempster import ds_read_out_many, ds_update_many
 
     readings = Readings(np.array([5.5, 5.5]) * 0.125, np.array([10.5, 10.5]) * 0.125, np.zeros(2),
                         np.array([0.03125, 1.0]), np.zeros(2, bool))
@@ -353,12 +354,15 @@ def test_batched_ds_kernel_counts_total_conflict_as_the_per_set_kernel():
     n, cell = ROW_GRID.n_cells, 10 * 20 + 5
     args = (table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle)
     many = (np.zeros((2, 1, n, 3)), np.zeros((2, 1, n)), np.zeros((2, 1, n), np.int64), np.zeros((2, 1), np.int64))
-    specialise(accumulate_ds_many, "standard")(params, 15.0, 0.5, *args, 1, np.array([1, 0]), *many)
+    state = (np.zeros(2 * n), np.zeros(2 * n), np.ones(2 * n), np.zeros(2 * n), np.zeros(2 * n, np.int64),
+             np.zeros(2, np.int64), 1, n)
+    walk.specialise(walk.walk_many, "standard", ds_update_many)(params, 15.0, 0.5, *args, 1, state)
+    ds_read_out_many(state, np.array([1, 0]), *many)
     for k, member in ((0, 1), (1, 0)):
         masses = np.zeros((1, n, 3))
         masses[0, :, 2] = 1.0
         one = (masses, np.zeros((1, n)), np.zeros((1, n), np.int64), np.zeros(1, np.int64))
-        specialise(accumulate_ds, "standard")(params[k], 15.0, 0.5, *args, 1, *one)
+        walk.specialise(walk.walk_one, "standard", ds_update)(params[k], 15.0, 0.5, *args, 1, (*one, 1))
         for got, want in zip(many, one):
             assert np.array_equal(got[member], want)
     assert many[3][1, 0] == 1 and many[0][1, 0, cell].tolist() == [1.0, 0.0, 0.0]  # the K = 1 set keeps its O

@@ -18,7 +18,8 @@ def _python(function):
 def _both(readings, grid, model, monkeypatch):
     table = build_table(readings, grid, model.cone_deg, model.region1_halfwidth)
     compiled = maps.build_map(table, model, parts=2)
-    monkeypatch.setattr(maps, "accumulate_map", _python(kernels.accumulate_map))
+    monkeypatch.setattr(maps.walk, "walk_one", _python(maps.walk.walk_one))
+    monkeypatch.setattr(maps, "bayes_update", _python(kernels.bayes_update))
     plain = maps.build_map(table, model, parts=2)
     return compiled, plain
 

@@ -87,14 +87,14 @@ def test_batch_size_bounds_the_state_by_cells():
 @pytest.mark.skipif(numba.config.DISABLE_JIT, reason="uncompiled: there are no compiled signatures to count")
 def test_warm_up_compiles_the_batched_kernel_for_the_workers_memory_mapped_tables(tmp_path):
     from sonargrid_cli.geometry import GeometryTable
-    from sonargrid_cli.fusion.bayes_kernels import accumulate_maps
-    from sonargrid_cli.models.evaluate import specialise
+    from sonargrid_cli.fusion import walk
+    from sonargrid_cli.fusion.bayes_kernels import bayes_update_many
     from sonargrid_cli.sweep.evaluate import warm_up
 
     config = load_config(make_config(tmp_path, steps=20))
     prepare(config, table_dir=tmp_path / "tables")
     assert warm_up(("proposed", "no-such-model")) > 0  # a model it cannot build is left to the points
-    kernel = specialise(accumulate_maps, "proposed")
+    kernel = walk.specialise(walk.walk_many, "proposed", bayes_update_many)
     before = set(kernel.signatures)
     table = GeometryTable.load(tmp_path / "tables" / "a", mmap=True)  # as a worker loads it
     model = make_model("proposed", p5=10.0)

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import GeometryTable, Grid
-from ..models.evaluate import extent_passes, specialise
-from .bayes_kernels import accumulate_map, accumulate_maps
+from . import walk
+from .bayes_kernels import bayes_update, bayes_update_many, fold_odds, read_out_many
 
 
 def logit(p) -> np.ndarray:
@@ -107,13 +107,14 @@ def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True)
         raise ValueError(f"parts must be >= 1 (got {parts})")
     table.check_serves(model.cone_deg, model.region1_halfwidth)
     n = table.grid.n_cells
-    logodds = np.zeros((parts, n))
+    odds, logodds = np.ones((parts, n)), np.zeros((parts, n))
     count = np.zeros(n, dtype=np.int64)
     total = np.zeros(n)
     total_sq = np.zeros(n)
-    specialise(accumulate_map, model)(model.params(), float(model.cone_deg), float(model.region1_halfwidth),
-                   table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
-                   logodds, moments, count, total, total_sq)
+    walk.specialise(walk.walk_one, model, bayes_update)(
+        model.params(), float(model.cone_deg), float(model.region1_halfwidth), table.offsets, table.cell,
+        table.r, table.alpha, table.s, table.free, table.cycle, parts, (odds, logodds, moments, count, total, total_sq))
+    fold_odds(odds, logodds)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)
 
 
@@ -169,11 +170,16 @@ def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = Tru
     pass over the table; the maps come back in the order of ``models``. The caller
     bounds len(models) (:func:`batch_size`): the state is len(models) x cells.
     """
-    kernel, passes = extent_passes(accumulate_maps, table, models, parts, "build_maps")
+    kernel, passes = walk.extent_passes(table, models, parts, "build_maps", bayes_update_many)
     n, k = table.grid.n_cells, len(models)
     out = EvidenceMaps(table.grid, np.empty((k, parts, n)), np.zeros((k, n), dtype=np.int64),
                        np.zeros((k, n)), np.zeros((k, n)))
     for params, cone, halfwidth, members in passes:
+        sets = len(members) * n
+        kept = sets if moments else 0
+        state = (np.ones(parts * sets), np.zeros(parts * sets), parts, n, moments,
+                 np.zeros(kept, dtype=np.int32), np.zeros(kept), np.zeros(kept))
         kernel(params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
-               table.free, table.cycle, members, out.part_logodds, moments, out.count, out.total, out.total_sq)
+               table.free, table.cycle, parts, state)
+        read_out_many(state, members, out.part_logodds, out.count, out.total, out.total_sq)
     return out

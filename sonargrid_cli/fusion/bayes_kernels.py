@@ -1,7 +1,11 @@
-"""The Bayes rule's compiled (numba) map kernels, called only by ``fusion.bayes`` (through
-``models.evaluate.specialise``).
+"""The Bayes rule's compiled (numba) cell updates and read-outs, run by ``fusion.bayes`` inside
+the shared table walk (``fusion.walk``).
 
-The cone-table kernel is geometry's own (``geometry/cone.py``).
+Bayesian fusion is summed log-odds: a reading adds logit(P(s|O)) to each cell it covers
+(P = 0 gives -inf). The odds of a cell are multiplied up and folded into its log-odds
+only when they leave [ODDS_FOLD_LOW, ODDS_FOLD_HIGH]: one log per ~100 updates instead of
+one per update, with the same rounding as summing logs. A factor of 0 (P = 0) folds to
+-inf. The sums of (P(s|O) - 0.5) that VSDNS needs are kept beside, when asked.
 
 ``cache=True`` so joblib workers load the compiled code instead of recompiling it.
 """
@@ -13,12 +17,6 @@ import math
 import numpy as np
 from numba import njit
 
-from ..models.evaluate import N_COEFFICIENTS, cell_value, reading_coefficients
-
-
-# The odds of a cell are multiplied up and folded into its log-odds only when they
-# leave [ODDS_FOLD_LOW, ODDS_FOLD_HIGH]: one log per ~100 updates instead of one per
-# update, with the same rounding as summing logs. A factor of 0 (P = 0) folds to -inf.
 ODDS_FOLD_HIGH = 1e150
 ODDS_FOLD_LOW = 1e-150
 
@@ -32,121 +30,81 @@ def _log_odds(o):
 
 
 @njit(cache=True, nogil=True)
-def accumulate_map(params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
-                   logodds, moments, count, total, total_sq):
-    """Add every reading's evidence to the per-cell sums, for one parameter set.
+def bayes_update(state, part, cells, p, n):
+    """One set: fold a reading's P(s|O) values ``p[:n]`` into its ``cells[:n]`` of ``part``.
 
-    ``logodds`` has one row per part: reading k adds to row ``cycle[k] % parts`` the
-    logit(P(s|O)) of each cell it covers (Bayesian fusion as summed log-odds; P = 0
-    gives -inf), so one pass gives the whole log's map (the rows' sum) and the maps
-    of its interleaved parts (even and odd firing cycles for two). ``count``, ``total``
-    and ``total_sq`` get the number, sum and sum of squares of (P(s|O) - 0.5) of the
-    values other than 0.5, for VSDNS, when ``moments`` is true.
-    """
-    parts = logodds.shape[0]
-    odds = np.ones(logodds.shape)
-    column = np.empty(N_COEFFICIENTS)
-    coefficients = column.reshape((N_COEFFICIENTS, 1))  # the cell functions' layout: one set, column 0
-    for k in range(offsets.size - 1):
-        s_k = s[k]
-        part = cycle[k] % parts
-        reach = s_k if free[k] else s_k + region1_halfwidth
-        reading_coefficients(params, s_k, free[k], column)
-        for j in range(offsets[k], offsets[k + 1]):
-            a = alpha[j]
-            if a > cone_deg:
-                break
-            r_j = r[j]
-            if r_j > reach:
-                continue
-            p = cell_value(coefficients, 0, r_j, a)
-            if p == 0.5:
-                continue
-            c = cell[j]
-            o = odds[part, c] * (p / (1.0 - p))
-            if o > ODDS_FOLD_HIGH or o < ODDS_FOLD_LOW:
-                logodds[part, c] += _log_odds(o)
-                o = 1.0
-            odds[part, c] = o
-            if moments:
-                d = p - 0.5
-                count[c] += 1
-                total[c] += d
-                total_sq[c] += d * d
-    for part in range(parts):
+    ``state`` is ``(odds, logodds, moments, count, total, total_sq)``: odds and log-odds
+    (parts, cells), then, when ``moments``, the per-cell count, sum and sum of squares of
+    P(s|O) - 0.5. A P(s|O) of 1 raises ZeroDivisionError (Python's error model)."""
+    odds, logodds, moments, count, total, total_sq = state
+    for i in range(n):
+        c = cells[i]
+        o = odds[part, c] * (p[i] / (1.0 - p[i]))
+        if o > ODDS_FOLD_HIGH or o < ODDS_FOLD_LOW:
+            logodds[part, c] += _log_odds(o)
+            o = 1.0
+        odds[part, c] = o
+        if moments:
+            d = p[i] - 0.5
+            count[c] += 1
+            total[c] += d
+            total_sq[c] += d * d
+
+
+@njit(cache=True, nogil=True)
+def fold_odds(odds, logodds):
+    """After the walk: the odds left in each cell added to its log-odds."""
+    for part in range(logodds.shape[0]):
         for c in range(logodds.shape[1]):
             if odds[part, c] != 1.0:
                 logodds[part, c] += _log_odds(odds[part, c])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def accumulate_maps(params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
-                    members, logodds, moments, count, total, total_sq):
-    """:func:`accumulate_map` for K parameter sets of one model and one extent in one pass over the table.
+def bayes_update_many(state, part, cells, p, n):
+    """K sets: :func:`bayes_update` of each set's P(s|O) (``p[i]``, (K,)) on each of ``cells[:n]``.
 
-    The K sets (rows of ``params``) share the cone ``cone_deg`` and the Region-1
-    half-width ``region1_halfwidth``, so they skip the same rows. Set k's results go to
-    row ``members[k]`` of ``logodds`` (sets, parts, n_cells) and of ``count``, ``total``
-    and ``total_sq`` (sets, n_cells).
-
-    While the pass runs, the sums are cell-major with the K sets innermost, and each row
-    is three short loops over the K sets: their P(s|O) (the coefficients are kept one
-    column per set), their odds, their moments. The loops index with unsigned offsets,
-    so numba adds no negative-index fix-up and LLVM turns each into vector code
-    (``error_model="numpy"``: no zero-division branch; a P(s|O) of 1, which makes the
-    per-set kernel raise, raises here too). Set k gets exactly the updates, in the same
-    order, that :func:`accumulate_map` gives it alone: a P(s|O) of 0.5 multiplies its
-    odds by exactly 1 and adds exactly 0, as a skip does there. Same rounding, same maps.
+    ``state`` is ``(odds, folded, parts, n_cells, moments, seen, sums, sums_sq)``, flat and
+    cell-major with the K sets innermost, so each step is a short loop over the K sets that
+    LLVM turns into vector code (unsigned offsets: no negative-index fix-up;
+    ``error_model="numpy"``: no zero-division branch; a P(s|O) of 1 still raises, below).
+    Set k gets exactly the updates, in the same order, that :func:`bayes_update` gives it
+    alone: a P(s|O) of 0.5 multiplies its odds by exactly 1 and adds exactly 0, as a skip
+    does there. Same rounding, same maps.
     """
-    parts = logodds.shape[1]
-    n_cells = logodds.shape[2]
-    n_sets = params.shape[0]
+    odds, folded, parts, n_cells, moments, seen, sums, sums_sq = state
+    n_sets = p.shape[1]
     width = np.uint64(n_sets)
-    odds = np.ones(parts * n_cells * n_sets)
-    folded = np.zeros(parts * n_cells * n_sets)  # the log-odds folded out of the odds so far
-    size = n_cells * n_sets if moments else 0
-    seen, sums, sums_sq = np.zeros(size, dtype=np.int32), np.zeros(size), np.zeros(size)
-    column = np.empty(N_COEFFICIENTS)
-    coefficients = np.empty((N_COEFFICIENTS, n_sets))
-    p = np.empty(n_sets)
-    for i in range(offsets.size - 1):
-        s_i = s[i]
-        part = cycle[i] % parts
-        reach = s_i if free[i] else s_i + region1_halfwidth
-        for k in range(n_sets):
-            reading_coefficients(params[k], s_i, free[i], column)
-            for q in range(N_COEFFICIENTS):
-                coefficients[q, k] = column[q]
-        for j in range(offsets[i], offsets[i + 1]):
-            a = alpha[j]
-            if a > cone_deg:
-                break
-            r_j = r[j]
-            if r_j > reach:
-                continue
-            for k in range(n_sets):
-                p[k] = cell_value(coefficients, k, r_j, a)
-            base = np.uint64((part * n_cells + cell[j]) * n_sets)
-            leaving = 0
+    for i in range(n):
+        c = cells[i]
+        base = np.uint64((part * n_cells + c) * n_sets)
+        leaving = 0
+        for k in range(width):
+            o = odds[base + k] * (p[i, k] / (1.0 - p[i, k]))
+            odds[base + k] = o
+            leaving += (o > ODDS_FOLD_HIGH) | (o < ODDS_FOLD_LOW)
+        if leaving:
             for k in range(width):
-                o = odds[base + k] * (p[k] / (1.0 - p[k]))
-                odds[base + k] = o
-                leaving += (o > ODDS_FOLD_HIGH) | (o < ODDS_FOLD_LOW)
-            if leaving:
-                for k in range(width):
-                    o = odds[base + k]
-                    if o > ODDS_FOLD_HIGH or o < ODDS_FOLD_LOW:
-                        if o == math.inf:
-                            raise ZeroDivisionError("division by zero")  # P(s|O) = 1, as accumulate_map
-                        folded[base + k] += _log_odds(o)
-                        odds[base + k] = 1.0
-            if moments:
-                at = np.uint64(cell[j] * n_sets)
-                for k in range(width):
-                    d = p[k] - 0.5
-                    seen[at + k] += p[k] != 0.5
-                    sums[at + k] += d
-                    sums_sq[at + k] += d * d
+                o = odds[base + k]
+                if o > ODDS_FOLD_HIGH or o < ODDS_FOLD_LOW:
+                    if o == math.inf:
+                        raise ZeroDivisionError("division by zero")  # P(s|O) = 1, as bayes_update
+                    folded[base + k] += _log_odds(o)
+                    odds[base + k] = 1.0
+        if moments:
+            at = np.uint64(c * n_sets)
+            for k in range(width):
+                d = p[i, k] - 0.5
+                seen[at + k] += p[i, k] != 0.5
+                sums[at + k] += d
+                sums_sq[at + k] += d * d
+
+
+@njit(cache=True, nogil=True)
+def read_out_many(state, members, logodds, count, total, total_sq):
+    """After the walk: set k's log-odds and moments into row ``members[k]`` of the outputs."""
+    odds, folded, parts, n_cells, moments, seen, sums, sums_sq = state
+    n_sets = members.size
     for part in range(parts):
         for c in range(n_cells):
             at = (part * n_cells + c) * n_sets

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..geometry import GeometryTable, Grid
-from ..models.evaluate import N_COEFFICIENTS, cell_value, extent_passes, reading_coefficients, specialise
+from . import walk
 
 
 @njit(cache=True, nogil=True)
@@ -64,107 +64,72 @@ def _update(masses, conflict, updates, events, m, c, o2, e2, u2):
 
 
 @njit(cache=True, nogil=True)
-def accumulate_ds(params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
-                  parts, masses, conflict, updates, events):
-    """Combine every reading's evidence into the cells' masses, in log order, in one pass.
+def ds_update(state, part, cells, p, n):
+    """One set: Dempster's rule on a reading's ``cells[:n]`` with its values ``p[:n]``, in order.
 
-    Row 0 of ``masses`` (maps, cells, 3), ``conflict`` and ``updates`` (maps, cells)
-    and ``events`` (maps,) is the whole log; with ``parts > 1`` row ``1 + cycle[k] %
-    parts`` also takes reading k (the interleaved parts). Rows start at (0, 0, 1).
+    ``state`` is ``(masses, conflict, updates, events, parts)``: row 0 of ``masses`` (rows,
+    cells, 3), ``conflict`` and ``updates`` (rows, cells) and ``events`` (rows,) is the
+    whole log; with ``parts > 1`` row ``1 + part`` also takes the reading (the interleaved
+    parts). Rows start at (0, 0, 1).
     """
-    column = np.empty(N_COEFFICIENTS)
-    coefficients = column.reshape((N_COEFFICIENTS, 1))  # the cell functions' layout: one set, column 0
-    for k in range(offsets.size - 1):
-        s_k = s[k]
-        part = 1 + cycle[k] % parts
-        reach = s_k if free[k] else s_k + region1_halfwidth
-        reading_coefficients(params, s_k, free[k], column)
-        for j in range(offsets[k], offsets[k + 1]):
-            a = alpha[j]
-            if a > cone_deg:
-                break
-            r_j = r[j]
-            if r_j > reach:
-                continue
-            p = cell_value(coefficients, 0, r_j, a)
-            if p == 0.5:
-                continue
-            o2, e2, u2 = masses_from_p(p)
-            c = cell[j]
-            _update(masses, conflict, updates, events, 0, c, o2, e2, u2)
-            if parts > 1:
-                _update(masses, conflict, updates, events, part, c, o2, e2, u2)
+    masses, conflict, updates, events, parts = state
+    for i in range(n):
+        o2, e2, u2 = masses_from_p(p[i])
+        _update(masses, conflict, updates, events, 0, cells[i], o2, e2, u2)
+        if parts > 1:
+            _update(masses, conflict, updates, events, 1 + part, cells[i], o2, e2, u2)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def accumulate_ds_many(params, cone_deg, region1_halfwidth, offsets, cell, r, alpha, s, free, cycle,
-                       parts, members, masses, conflict, updates, events):
-    """:func:`accumulate_ds` for K parameter sets of one model and one extent in one pass.
+def ds_update_many(state, part, cells, p, n):
+    """K sets: :func:`ds_update` of each set's values (``p[i]``, (K,)) on each of ``cells[:n]``.
 
-    Set k's results go to row ``members[k]`` of ``masses`` (sets, rows, cells, 3),
-    ``conflict`` and ``updates`` (sets, rows, cells) and ``events`` (sets, rows). While
-    the pass runs the state is cell-major with the K sets innermost and each row's K
-    updates are one vector loop (unsigned offsets, no zero-division branch: a division
-    whose result a select then discards, as for ``norm <= 0``, cannot raise). A P(s|O)
-    of 0.5, skipped by :func:`accumulate_ds`, leaves the set's state as it was (a
-    select, not Dempster's rule with a vacuous mass, whose renormalisation could round).
-    Each set gets :func:`accumulate_ds`'s operations in its order: the same masses.
+    ``state`` is ``(mo, me, mu, k_sum, n_updates, n_events, parts, n_cells)``: the masses,
+    conflict sums and update counts flat, row-major (rows, cells) with the K sets
+    innermost, and the K = 1 events (rows, K). Each cell's K updates are one vector loop
+    (unsigned offsets, no zero-division branch: a division whose result a select then
+    discards, as for ``norm <= 0``, cannot raise). A P(s|O) of 0.5, skipped by
+    :func:`ds_update`, leaves the set's state as it was (a select, not Dempster's rule with
+    a vacuous mass, whose renormalisation could round). Each set gets :func:`ds_update`'s
+    operations in its order: the same masses.
     """
-    n_cells = masses.shape[2]
-    n_sets = params.shape[0]
-    rows = masses.shape[1]
+    mo, me, mu, k_sum, n_updates, n_events, parts, n_cells = state
+    n_sets = p.shape[1]
     width = np.uint64(n_sets)
-    size = rows * n_cells * n_sets
-    mo, me, mu = np.zeros(size), np.zeros(size), np.ones(size)
-    k_sum = np.zeros(size)
-    n_updates = np.zeros(size, dtype=np.int64)
-    n_events = np.zeros(rows * n_sets, dtype=np.int64)
-    column = np.empty(N_COEFFICIENTS)
-    coefficients = np.empty((N_COEFFICIENTS, n_sets))
-    p = np.empty(n_sets)
-    for i in range(offsets.size - 1):
-        s_i = s[i]
-        part_row = 1 + cycle[i] % parts
-        reach = s_i if free[i] else s_i + region1_halfwidth
-        for k in range(n_sets):
-            reading_coefficients(params[k], s_i, free[i], column)
-            for q in range(N_COEFFICIENTS):
-                coefficients[q, k] = column[q]
-        for j in range(offsets[i], offsets[i + 1]):
-            a = alpha[j]
-            if a > cone_deg:
-                break
-            r_j = r[j]
-            if r_j > reach:
-                continue
-            for k in range(n_sets):
-                p[k] = cell_value(coefficients, k, r_j, a)
-            for target in range(2 if parts > 1 else 1):
-                m = 0 if target == 0 else part_row
-                base = np.uint64((m * n_cells + cell[j]) * n_sets)
-                ev = np.uint64(m * n_sets)
-                for k in range(width):
-                    pk = p[k]
-                    active = pk != 0.5
-                    occupied = pk > 0.5
-                    o2 = 2.0 * pk - 1.0 if occupied else 0.0
-                    e2 = 0.0 if occupied else 1.0 - 2.0 * pk
-                    u2 = 2.0 - 2.0 * pk if occupied else 2.0 * pk
-                    o1, e1, u1 = mo[base + k], me[base + k], mu[base + k]
-                    o = o1 * o2 + o1 * u2 + u1 * o2
-                    e = e1 * e2 + e1 * u2 + u1 * e2
-                    u = u1 * u2
-                    norm = o + e + u
-                    defined = norm > 0.0
-                    kk = o1 * e2 + e1 * o2 if defined else 1.0
-                    keep = (pk == 0.5) | (norm <= 0.0)  # skipped, or total conflict: unchanged
-                    mo[base + k] = o1 if keep else o / norm
-                    me[base + k] = e1 if keep else e / norm
-                    mu[base + k] = u1 if keep else u / norm
-                    k_sum[base + k] += kk if active else 0.0
-                    n_updates[base + k] += active
-                    n_events[ev + k] += (pk != 0.5) & (kk == 1.0)
-    for m in range(rows):
+    for i in range(n):
+        for target in range(2 if parts > 1 else 1):
+            m = 0 if target == 0 else 1 + part
+            base = np.uint64((m * n_cells + cells[i]) * n_sets)
+            ev = np.uint64(m * n_sets)
+            for k in range(width):
+                pk = p[i, k]
+                active = pk != 0.5
+                occupied = pk > 0.5
+                o2 = 2.0 * pk - 1.0 if occupied else 0.0
+                e2 = 0.0 if occupied else 1.0 - 2.0 * pk
+                u2 = 2.0 - 2.0 * pk if occupied else 2.0 * pk
+                o1, e1, u1 = mo[base + k], me[base + k], mu[base + k]
+                o = o1 * o2 + o1 * u2 + u1 * o2
+                e = e1 * e2 + e1 * u2 + u1 * e2
+                u = u1 * u2
+                norm = o + e + u
+                defined = norm > 0.0
+                kk = o1 * e2 + e1 * o2 if defined else 1.0
+                keep = (pk == 0.5) | (norm <= 0.0)  # skipped, or total conflict: unchanged
+                mo[base + k] = o1 if keep else o / norm
+                me[base + k] = e1 if keep else e / norm
+                mu[base + k] = u1 if keep else u / norm
+                k_sum[base + k] += kk if active else 0.0
+                n_updates[base + k] += active
+                n_events[ev + k] += (pk != 0.5) & (kk == 1.0)
+
+
+@njit(cache=True, nogil=True)
+def ds_read_out_many(state, members, masses, conflict, updates, events):
+    """After the walk: set k's arrays into row ``members[k]`` of the outputs."""
+    mo, me, mu, k_sum, n_updates, n_events, parts, n_cells = state
+    n_sets = members.size
+    for m in range(masses.shape[1]):
         for c in range(n_cells):
             at = (m * n_cells + c) * n_sets
             for k in range(n_sets):
@@ -251,9 +216,9 @@ def build_ds_map(table: GeometryTable, model, parts: int = 1) -> DempsterMap:
     conflict = np.zeros((rows, n))
     updates = np.zeros((rows, n), dtype=np.int64)
     events = np.zeros(rows, dtype=np.int64)
-    specialise(accumulate_ds, model)(model.params(), float(model.cone_deg), float(model.region1_halfwidth),
-                  table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
-                  parts, masses, conflict, updates, events)
+    walk.specialise(walk.walk_one, model, ds_update)(
+        model.params(), float(model.cone_deg), float(model.region1_halfwidth), table.offsets, table.cell, table.r,
+        table.alpha, table.s, table.free, table.cycle, parts, (masses, conflict, updates, events, parts))
     return DempsterMap(table.grid, parts, masses, conflict, updates, events)
 
 
@@ -297,13 +262,16 @@ class DempsterMaps:
 
 def build_ds_maps(table: GeometryTable, models, parts: int = 1) -> DempsterMaps:
     """:func:`build_ds_map` of each of ``models`` (one model class), a pass per extent."""
-    kernel, passes = extent_passes(accumulate_ds_many, table, models, parts, "build_ds_maps")
+    kernel, passes = walk.extent_passes(table, models, parts, "build_ds_maps", ds_update_many)
     rows = 1 if parts == 1 else parts + 1
     n, k = table.grid.n_cells, len(models)
     out = DempsterMaps(table.grid, parts, np.empty((k, rows, n, 3)), np.empty((k, rows, n)),
                        np.empty((k, rows, n), dtype=np.int64), np.empty((k, rows), dtype=np.int64))
     for params, cone, halfwidth, members in passes:
+        size = rows * n * len(members)
+        state = (np.zeros(size), np.zeros(size), np.ones(size), np.zeros(size), np.zeros(size, dtype=np.int64),
+                 np.zeros(rows * len(members), dtype=np.int64), parts, n)
         kernel(params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
-               table.free, table.cycle, parts, members, out.masses, out.conflict, out.updates,
-               out.total_conflict_events)
+               table.free, table.cycle, parts, state)
+        ds_read_out_many(state, members, out.masses, out.conflict, out.updates, out.total_conflict_events)
     return out

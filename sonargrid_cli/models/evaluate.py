@@ -39,31 +39,33 @@ _SPECIALISED: dict[tuple, object] = {}
 _SPECIALISING = threading.Lock()
 
 
-def specialise(kernel, model):
+def specialise(kernel, model, **bind):
     """``kernel`` (a compiled function calling :func:`reading_coefficients` and :func:`cell_value`)
     compiled for ``model`` alone (a model instance, an entry or a model's name).
 
     The kernel's own Python source is compiled again under its own name
-    (``accumulate_map__proposed``) with ``reading_coefficients``, ``cell_value`` and
-    ``N_COEFFICIENTS`` bound to the model's registered functions and coefficient count.
+    (``walk_one__proposed``) with ``reading_coefficients``, ``cell_value`` and
+    ``N_COEFFICIENTS`` bound to the model's registered functions and coefficient count,
+    and each of ``bind``'s names to its compiled function (a fusion rule's cell update,
+    ``fusion.walk``; its name joins the copy's: ``walk_one__proposed__bayes_update``).
     The package's own models' copies are cached on disk like the kernel (the cache
     directory is keyed on every compiled source); a model from another package is
     compiled once per process. An unknown model is a ParameterError, never another model.
     """
     entry = registry.entry_for(model)
-    key = (kernel, entry.name, entry.reading, entry.cell)
+    key = (kernel, entry.name, entry.reading, entry.cell, *sorted(bind.items()))
     with _SPECIALISING:  # one copy per process, whichever worker thread asks first
         if key not in _SPECIALISED:
-            _SPECIALISED[key] = _specialised_copy(kernel, entry)
+            _SPECIALISED[key] = _specialised_copy(kernel, entry, bind)
     return _SPECIALISED[key]
 
 
-def _specialised_copy(kernel, entry):
+def _specialised_copy(kernel, entry, bind):
     """A new function of ``kernel``'s code with the model's formulas bound in (see :func:`specialise`)."""
     fn = getattr(kernel, "py_func", kernel)  # plain Python under NUMBA_DISABLE_JIT=1: stays so
-    name = f"{fn.__name__}__{entry.name}"
+    name = "__".join([fn.__name__, entry.name, *(getattr(f, "__name__", k) for k, f in sorted(bind.items()))])
     env = {**fn.__globals__, "reading_coefficients": entry.reading, "cell_value": entry.cell,
-           "N_COEFFICIENTS": entry.n_coefficients}
+           "N_COEFFICIENTS": entry.n_coefficients, **bind}
     copy = types.FunctionType(fn.__code__.replace(co_name=name, co_qualname=name), env, name,
                               fn.__defaults__, fn.__closure__)
     copy.__qualname__ = name
@@ -74,8 +76,9 @@ def _specialised_copy(kernel, entry):
     return njit(**{**options, "cache": entry.builtin})(copy)
 
 
-def extent_passes(kernel, table, models, parts: int, caller: str):
-    """What a batched build runs: ``(kernel for the model, passes)``, one pass per extent.
+def extent_passes(kernel, table, models, parts: int, caller: str, **bind):
+    """What a batched build runs: ``(kernel for the model (and ``bind``, see :func:`specialise`), passes)``,
+    one pass per extent.
 
     ``models`` are K parameter sets of one model; each pass is ``(params (k, n_params), cone,
     region1_halfwidth, members)`` for the sets sharing that cone and Region-1 half-width
@@ -93,7 +96,7 @@ def extent_passes(kernel, table, models, parts: int, caller: str):
         groups.setdefault((float(m.cone_deg), float(m.region1_halfwidth)), []).append(i)
     passes = [(np.array([models[i].params() for i in members], dtype=np.float64), cone, halfwidth,
                np.array(members, dtype=np.int64)) for (cone, halfwidth), members in groups.items()]
-    return specialise(kernel, models[0]), passes
+    return specialise(kernel, models[0], **bind), passes
 
 
 @njit(cache=True, nogil=True)

@@ -62,10 +62,13 @@ def _parse_sonars(value: str | None):
               help="No-echo readings: ignored, or taken as empty space up to max range.")
 @click.option("--npy", type=click.Path(path_type=Path), help="Save the posterior grid (float64, shape (ny, nx)).")
 @click.option("--png", type=click.Path(path_type=Path), help="Save a picture of the map.")
-@click.option("--force", is_flag=True, help="Overwrite --npy and --png if they exist.")
+@click.option("--ros-map", type=click.Path(path_type=Path), metavar="OUT.yaml",
+              help="Save the map as a ROS map_server pair, OUT.yaml + OUT.pgm (trinary, as map_saver writes: "
+                   "occupied where p >= 0.65, free where p <= 0.25), in the log's frame.")
+@click.option("--force", is_flag=True, help="Overwrite --npy, --png and --ros-map (its .yaml and .pgm) if they exist.")
 @one_line_errors
 def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars, max_range_policy, npy, png,
-                force):
+                ros_map, force):
     """Build one evidence-grid map of LOG with a sensor model.
 
     \b
@@ -83,15 +86,28 @@ def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars,
         raise click.BadParameter("must be > 0", param_hint="--resolution")
     if size is not None and min(size) < 1:
         raise click.BadParameter("both sizes must be at least 1", param_hint="--size")
-    for path, option in ((npy, "--npy"), (png, "--png")):  # before the work, not after it
+    outputs = [(npy, "--npy"), (png, "--png")]
+    if ros_map is not None:
+        from ..formats.rosmap import image_path_for
+
+        if ros_map.suffix.lower() not in (".yaml", ".yml"):
+            raise click.BadParameter(f"{ros_map}: give the YAML's name, e.g. map.yaml (the .pgm goes beside it)",
+                                     param_hint="--ros-map")
+        outputs += [(ros_map, "--ros-map"), (image_path_for(ros_map), "--ros-map")]
+    seen: dict = {}
+    for path, option in outputs:  # one file, one role
+        if path is not None and path.absolute() in seen:
+            raise click.BadParameter(f"{path} is also {seen[path.absolute()]}: give each output its own name",
+                                     param_hint=option)
+        if path is not None:
+            seen[path.absolute()] = option
+    for path, option in outputs:  # before the work, not after it
         if path is not None and path.is_dir():
             raise click.BadParameter(f"{path} is a directory; give a file name", param_hint=option)
         if path is not None and not path.absolute().parent.is_dir():
             raise click.BadParameter(f"{path.parent}: no such directory", param_hint=option)
         if path is not None and path.exists() and not force:
             raise click.ClickException(f"{path} exists (use --force to overwrite)")
-    if npy is not None and png is not None and npy.absolute() == png.absolute():
-        raise click.BadParameter(f"{npy} is also --npy: give the picture another name", param_hint="--png")
     sonar_log = read_log(log)
     _check_bounds(sonar_log)
     chosen = sonar_list if sonar_list is not None else header_used_sonars(sonar_log)
@@ -122,6 +138,13 @@ def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars,
 
         save_map_png(png, posterior, grid, f"{log.name}: {model} model, {described}, {rule}")
         click.echo(f"wrote {png}")
+    if ros_map is not None:
+        from ..formats.rosmap import cells_from_posterior, write_rosmap
+
+        written = write_rosmap(ros_map, cells_from_posterior(posterior), grid.resolution, (grid.x0, grid.y0),
+                               f"sonargrid map {log.name}: {model} model, {described}, {rule}\n"
+                               "frame: the log's (its start pose is the origin)")
+        click.echo(f"wrote {written[0]} and {written[1]}")
 
 
 def _check_bounds(sonar_log: SonarLog) -> None:

@@ -26,6 +26,7 @@ from .html import render_html
 from .markdown import render_markdown
 from .peers import combinations, peers_section
 from .reproduction import reproduction_section
+from .rosmap_export import export_best_maps
 from .run import PARAMETER_LABELS, MapSource, Run, open_run
 from ..study.verdict import task_rows
 from .recommendation import read_evidence, recommend, recommendation_text
@@ -547,6 +548,7 @@ class _Builder:
         self.summary["figures"] = [f"figures/{p.name}" for p in figures]
         self.summary["notes"] = run.notes
         self.summary["warnings"] = list(self.all_run.warnings)
+        self.summary["ros_maps"] = export_best_maps(self.source, self.summary, self.out)  # map_server pairs
         summary = _clean(self.summary)
         (self.out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False))
         (self.out / "summary.md").write_text(render_markdown(doc, self.out))

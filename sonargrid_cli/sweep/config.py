@@ -43,8 +43,10 @@ Keys
     ``threshold`` in (0, 1), default 0.5; ``window`` ``[m, n]`` odd ints >= 1,
     not both 1, default ``[3, 3]``; ``bins`` int in 1..10000, default 14.
 ``truth`` (path, optional)
-    A world YAML (``.yaml``/``.yml``) or a truth raster ``.npy`` with a
-    ``.yaml`` of the same stem beside it.
+    A world YAML (``.yaml``/``.yml``), a ROS map_server map (its YAML, one with an
+    ``image`` key) or a truth raster ``.npy`` with a ``.yaml`` of the same stem beside it.
+``truth_pose`` (``[x_m, y_m, th_deg]``, optional; only with a world or map_server truth)
+    Where log a's start pose is in the truth's frame (default: the log header's ``start_pose``).
 ``jobs`` (int in 1..1024 or null = all cores)
 ``backend`` (``threads`` | ``loky`` | ``dask``, default ``threads``)
     ``threads``: worker threads in this process (the map kernels and the measures'
@@ -89,6 +91,7 @@ from ..metrics.heldout import BIN_RULES, HeldoutOptions
 from ..metrics.localisation import LocalisationOptions
 from ..metrics.navigation import NavigationOptions
 from ..models.registry import Constraint
+from ..se2 import check_pose
 from ..yamlfile import YamlDocument, dotted, load_yaml
 
 __all__ = [
@@ -120,7 +123,7 @@ SIGNIFICANT_DIGITS = 12
 
 TOP_KEYS = (
     "name", "logs", "sonars", "grid", "model", "fusion", "runs", "max_range_policy",
-    "parameters", "metrics", "truth", "jobs", "backend", "scheduler",
+    "parameters", "metrics", "truth", "truth_pose", "jobs", "backend", "scheduler",
 )
 RUN_KEYS = ("model", "fusion", "parameters")
 LOG_KEYS = ("a", "b")
@@ -291,6 +294,7 @@ class SweepConfig:
     source: Path | None = None
     runs: tuple[RunSpec, ...] = ()
     several: bool = False  # written with ``runs:``
+    truth_pose: tuple[float, float, float] | None = None  # log a's start in the truth's frame
 
     @property
     def parameter_names(self) -> tuple[str, ...]:
@@ -361,6 +365,7 @@ class SweepConfig:
                 "navigation": _scalar_options(self.metrics.navigation),
             },
             "truth": None if self.truth is None else str(self.truth),
+            **({} if self.truth_pose is None else {"truth_pose": list(self.truth_pose)}),
             "jobs": self.jobs,
             "backend": self.backend,
             "scheduler": self.scheduler,
@@ -896,6 +901,16 @@ def parse_config(
             _must_exist(ctx, ("truth",), truth)
             if suffix == ".npy":
                 _must_exist(ctx, ("truth",), truth.with_suffix(".yaml"))
+    truth_pose = None
+    if data.get("truth_pose") is not None:
+        if truth is None or truth.suffix.lower() == ".npy":
+            raise ctx.error(("truth_pose",), "places a world or map_server truth; a raster's .yaml already "
+                            "places it in the log's frame" if truth is not None else "needs a truth")
+        try:
+            truth_pose = check_pose(data["truth_pose"])
+        except ValueError as exc:
+            raise ctx.error(("truth_pose",), f"{exc} (x_m, y_m, th_deg of log a's start in the truth's frame)") \
+                from None
 
     # running
     jobs = None
@@ -928,6 +943,7 @@ def parse_config(
         source=None if source is None else Path(source),
         runs=runs,
         several="runs" in data and data["runs"] is not None,
+        truth_pose=truth_pose,
     )
 
 

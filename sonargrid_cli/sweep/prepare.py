@@ -121,7 +121,8 @@ def prepare(config: SweepConfig, table_dir: Path | None = None) -> SweepInputs:
     def scored_truth() -> np.ndarray | None:  # scored where log a's sonars could have seen, in the widest cone
         if config.truth is None:
             return None
-        return observable_truth(truth_on_grid(config.truth, logs["a"].header, grid), logs["a"], grid, cone)
+        return observable_truth(truth_on_grid(config.truth, logs["a"].header, grid, config.truth_pose), logs["a"],
+                                grid, cone)
 
     # The table and visibility kernels release the GIL; the map kernels compile in the
     # workers meanwhile (``evaluate.warm_up``).

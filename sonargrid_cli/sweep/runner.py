@@ -23,6 +23,7 @@ from . import chunks
 from .config import SweepConfig
 from .evaluate import Task, forget_tables, run_task, task_table_dirs, warm_names, warm_up, warm_up_tasks
 from .prepare import complete_points, load_logs, prepare, sweep_grid
+from .truth import truth_files
 from .store import RunStore, RunWriteError, config_hash, file_hash, machine, now, versions
 from .watchdog import init_worker
 
@@ -69,6 +70,8 @@ def fingerprint(config: SweepConfig) -> dict:
         if config.truth.suffix.lower() == ".npy":  # a raster: the .yaml beside it places it on the grid
             sidecar = config.truth.with_suffix(".yaml")
             out["truth_yaml"] = file_hash(sidecar) if sidecar.exists() else None  # prepare says it is missing
+        else:  # a map_server map: its image (a world file has none)
+            out.update({"truth_image": file_hash(f) if f.is_file() else None for f in truth_files(config.truth)})
     return out
 
 

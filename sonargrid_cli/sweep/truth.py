@@ -1,4 +1,4 @@
-"""The true map on a sweep's grid, from a world file or a truth raster, in the log's frame."""
+"""The true map on a sweep's grid, from a world file, a map_server map or a truth raster, in the log's frame."""
 
 from __future__ import annotations
 
@@ -12,27 +12,50 @@ from ..geometry import Grid
 from ..se2 import check_pose
 from ..yamlfile import load_yaml
 
+#: Cell states of :func:`truth_on_grid` (those of ``metrics.truth``: a run stores them, -1 unobservable).
+OCCUPIED, FREE, UNKNOWN = 1, 0, -1
 
-def truth_on_grid(path: Path, log_header: dict, grid: Grid) -> np.ndarray:
-    """0/1 occupancy, shape ``grid.shape``; refused when no occupied cell falls on the grid.
 
-    A world file (``.yaml``/``.yml``, any case) is in world coordinates: the log header's
-    ``start_pose`` ([x_m, y_m, th_deg] of the robot's start in the world) puts it in the
-    log's frame. A raster (``.npy`` with a ``.yaml`` beside it giving ``resolution`` and
-    ``origin`` in the log frame) is resampled: a cell is occupied if any occupied raster
-    cell is centred in it.
+def truth_on_grid(path: Path, log_header: dict, grid: Grid, pose=None) -> np.ndarray:
+    """The true map on ``grid``: int8, ``OCCUPIED`` (1), ``FREE`` (0) or ``UNKNOWN`` (-1, only
+    from a map_server map); refused when no occupied cell falls on the grid.
+
+    A world file (``.yaml``/``.yml``, any case) is in world coordinates, a map_server YAML
+    (one with an ``image`` key) in its map's: ``pose`` (the config's ``truth_pose``), else
+    the log header's ``start_pose`` ([x_m, y_m, th_deg] of the robot's start in that frame)
+    puts it in the log's frame. A raster (``.npy`` with a ``.yaml`` beside it giving
+    ``resolution`` and ``origin`` in the log frame) is resampled: a cell is occupied if any
+    occupied raster cell is centred in it.
     """
     path = Path(path)
-    truth = _world(path, log_header, grid) if path.suffix.lower() in (".yaml", ".yml") else _resample_raster(path, grid)
-    if not truth.any():
+    if path.suffix.lower() in (".yaml", ".yml"):
+        doc = load_yaml(path, "truth (world or map_server map)")
+        truth = _rosmap(doc, _placing_pose(path, pose, log_header), grid) if _is_map(doc.data) \
+            else _world(doc, _placing_pose(path, pose, log_header), grid)
+    else:
+        truth = _resample_raster(path, grid).astype(np.int8)
+    if not (truth == OCCUPIED).any():
         raise InputError(path, f"the truth has no occupied cell on the sweep's grid ({_extent(grid)}): "
                          "it lies outside the mapped area, so every score would be computed against nothing")
     return truth
 
 
-def observable_truth(occupied: np.ndarray, log, grid: Grid, cone_deg: float) -> np.ndarray:
+def truth_files(path: Path) -> list[Path]:
+    """The files a truth is read from beyond ``path`` itself (a map_server map's image), for the
+    run's fingerprint: editing any of them must make a new run."""
+    path = Path(path)
+    if path.suffix.lower() not in (".yaml", ".yml"):
+        return []
+    doc = load_yaml(path, "truth (world or map_server map)")
+    if _is_map(doc.data) and isinstance(doc.data["image"], str):
+        return [path.parent / doc.data["image"]]
+    return []
+
+
+def observable_truth(truth: np.ndarray, log, grid: Grid, cone_deg: float) -> np.ndarray:
     """The three-state true map: ``OCCUPIED``, ``FREE`` where a sonar of ``log`` could have seen
-    the cell, ``UNOBSERVABLE`` elsewhere (behind walls, inside objects, never in range or cone).
+    the cell, ``UNOBSERVABLE`` elsewhere (behind walls, inside objects, never in range or cone,
+    and wherever the truth itself is ``UNKNOWN``: a map_server map's unknown cells).
 
     The sensor positions are the log's true poses when it has them (a simulated log); a real
     log's odometry stands in for them, with a warning, since a floor plan gives no true path.
@@ -41,16 +64,16 @@ def observable_truth(occupied: np.ndarray, log, grid: Grid, cone_deg: float) -> 
 
     from ..geometry.poses import true_sensor_poses
     from ..geometry.visibility import observable_mask
-    from ..metrics import FREE, OCCUPIED, UNOBSERVABLE
+    from ..metrics import UNOBSERVABLE
 
     x, y, heading, from_truth = true_sensor_poses(log)
     if not from_truth:
         warnings.warn(f"{log.path}: no true poses in the log: the observable cells of the truth come from its "
                       "odometry", UserWarning, stacklevel=2)
-    seen = observable_mask(grid, occupied, x, y, heading, log.max_range_mm / 1000.0, min(float(cone_deg), 180.0))
+    seen = observable_mask(grid, (truth == OCCUPIED).astype(np.uint8), x, y, heading, log.max_range_mm / 1000.0, min(float(cone_deg), 180.0))
     out = np.full(grid.shape, UNOBSERVABLE, dtype=np.int8)
-    out[seen] = FREE
-    out[seen & (occupied != 0)] = OCCUPIED
+    out[seen & (truth == FREE)] = FREE
+    out[seen & (truth == OCCUPIED)] = OCCUPIED
     return out
 
 
@@ -59,19 +82,59 @@ def _extent(grid: Grid) -> str:
             f"y {grid.y0:.6g}..{grid.y0 + grid.ny * grid.resolution:.6g} m")
 
 
-def _world(path: Path, log_header: dict, grid: Grid) -> np.ndarray:
-    from ..formats.world import load_world, rasterize, transform_world
+def _is_map(data) -> bool:
+    from ..formats.rosmap import is_map_yaml
 
-    world = load_world(path)
+    return is_map_yaml(data)
+
+
+def _placing_pose(path: Path, pose, log_header: dict) -> tuple[float, float, float]:
+    """Where the log's start is in the truth's frame: ``pose`` (the config's ``truth_pose``), else
+    the log header's ``start_pose``."""
+    if pose is not None:
+        return check_pose(pose)
     if "start_pose" not in log_header:
-        raise InputError(path, "a world file as truth needs the log header's 'start_pose' (where the robot "
-                         "started in the world, [x_m, y_m, th_deg]; `record --start-pose` writes it), "
-                         "or give a truth raster in the log's frame")
+        raise InputError(path, "a world file or map_server map as truth needs to know where the log starts on "
+                         "it: give the config's 'truth_pose' ([x_m, y_m, th_deg] of the log's start in the "
+                         "truth's frame) or the log header's 'start_pose' (`import ... --start-pose` writes "
+                         "it), or give a truth raster in the log's frame")
     try:
-        pose = check_pose(log_header["start_pose"])
+        return check_pose(log_header["start_pose"])
     except ValueError as exc:
         raise InputError(path, f"the log header's 'start_pose': {exc}") from None
-    return rasterize(transform_world(world, pose), grid.resolution, (grid.x0, grid.y0), (grid.nx, grid.ny))
+
+
+def _world(doc, pose: tuple[float, float, float], grid: Grid) -> np.ndarray:
+    from ..formats.world import rasterize, transform_world, world_from_dict
+
+    world = world_from_dict(doc)
+    return rasterize(transform_world(world, pose), grid.resolution, (grid.x0, grid.y0),
+                     (grid.nx, grid.ny)).astype(np.int8)
+
+
+def _rosmap(doc, pose: tuple[float, float, float], grid: Grid) -> np.ndarray:
+    """A map_server map on the grid: each cell takes the strongest state (occupied, then free, then
+    unknown) of the map cell under its centre and of the map cells centred in it, so a grid finer
+    or coarser than the map, or turned against it, loses no wall."""
+    from ..formats.rosmap import load_rosmap
+    from ..se2 import in_frame, out_of_frame
+
+    ros = load_rosmap(doc)
+    start = (pose[0], pose[1], math.radians(pose[2]))  # the log's frame in the map's
+    iy, ix = np.indices(grid.shape)
+    cx, cy = out_of_frame(start, grid.x0 + (ix + 0.5) * grid.resolution, grid.y0 + (iy + 0.5) * grid.resolution)
+    under = ros.state_at(cx, cy)
+    out = np.full(grid.shape, UNKNOWN, dtype=np.int8)
+    for state in (FREE, OCCUPIED):  # the stronger written last
+        mx, my = ros.pixel_centres(ros.cells == state)
+        lx, ly = in_frame(start, mx, my)
+        with np.errstate(invalid="ignore", over="ignore"):
+            gx = np.floor((lx - grid.x0) / grid.resolution)
+            gy = np.floor((ly - grid.y0) / grid.resolution)
+        inside = (gx >= 0) & (gx < grid.nx) & (gy >= 0) & (gy < grid.ny)
+        out[gy[inside].astype(np.int64), gx[inside].astype(np.int64)] = state
+        out[under == state] = state
+    return out
 
 
 def _placement(path: Path) -> tuple[float, float, float]:

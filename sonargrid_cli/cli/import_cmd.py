@@ -1,4 +1,5 @@
-"""``sonargrid import``: sonar logs recorded by other tools (``import rosbag``, ``import table``)."""
+"""``sonargrid import``: sonar logs recorded by other tools (``import rosbag``, ``import table``,
+``import player``)."""
 
 from __future__ import annotations
 
@@ -29,7 +30,17 @@ def import_group() -> None:
     Examples:
       sonargrid import rosbag run1.bag --out run1.sonarlog --robot amigo
       sonargrid import table configs/imports/table-example.yaml --out example.sonarlog
+      sonargrid import player pioneer.log --out pioneer.sonarlog --robot p3dx
     """
+
+
+def _echo_warnings(caught, category) -> None:
+    """The importer's own warnings as ``warning:`` lines; any other warning passed on as it came."""
+    for warning in caught:
+        if issubclass(warning.category, category):
+            click.echo(f"warning: {warning.message}", err=True)
+        else:
+            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
 
 
 def _parse_sonar_map(ctx, param, values) -> dict:
@@ -122,11 +133,7 @@ def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, st
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", RosbagImportWarning)
         header, frame = import_rosbag(bag, profile, options)
-    for warning in caught:
-        if issubclass(warning.category, RosbagImportWarning):
-            click.echo(f"warning: {warning.message}", err=True)
-        else:
-            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
+    _echo_warnings(caught, RosbagImportWarning)
     if start_pose is not None:
         header["start_pose"] = list(start_pose)  # the log is in the start frame; this places it in the world
     make_dir(out.parent)
@@ -172,3 +179,62 @@ def table(spec, out, force, start_pose):
     duration = float(frame["t_s"].iloc[-1] - frame["t_s"].iloc[0])
     click.echo(f"{len(frame)} readings of sonars {','.join(map(str, header['used_sonars']))} over "
                f"{duration:.1f} s from {header['ranges_file']} -> {out}", err=True)
+
+
+def _parse_device(ctx, param, value):
+    if value is None:
+        return None
+    interface, sep, index = value.partition(":")
+    if not sep or not interface or not index.isdigit():
+        raise click.BadParameter(f"expected INTERFACE:INDEX, e.g. sonar:0 (got {value!r})", ctx=ctx, param=param)
+    return f"{interface}:{int(index)}"
+
+
+@import_group.command("player")
+@click.argument("logfile", type=click.Path(path_type=Path))
+@click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="The sonar log to write, e.g. run1.sonarlog.")
+@click.option("--robot", default="p3dx", show_default=True,
+              help="Robot profile (p3dx, amigo, amigo-sh, or a profile YAML): the sonar mounts when the log "
+                   "has no geometry message, and the maximum range unless a ranger config gives it.")
+@click.option("--position", callback=_parse_device, metavar="position2d:N",
+              help="The odometry device [default: the log's only position2d device].")
+@click.option("--sonar", callback=_parse_device, metavar="sonar:N|ranger:N",
+              help="The range device [default: the log's only sonar or ranger device].")
+@click.option("--pose-lookup", type=click.Choice(POSE_LOOKUPS), default="interpolate", show_default=True,
+              help="Pose at a reading's time: interpolated odometry, the nearest earlier pose, "
+                   "or the nearest in time.")
+@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+@click.option("--start-pose", callback=parse_start_pose, metavar="X,Y,TH",
+              help="Where the robot started in the world file's or map's frame (metres, metres, degrees), "
+                   "written to the log header as start_pose so a sweep's world or map_server truth can be placed.")
+@one_line_errors
+def player(logfile, out, robot, position, sonar, pose_lookup, force, start_pose):
+    """Import a Player/Stage text logfile (writelog driver, Player 2.x and 3.x) as a sonar log.
+
+    Reads position2d odometry (1:1) and sonar (1:1 ranges, 1:2 or 4:1 geometry) or ranger
+    (1:1 or 1:2 ranges, 4:1 geometry, 4:5 config) messages; range i of a message is sonar i.
+    Sonar mounts come from the log's first geometry message, else from --robot. Each reading
+    gets the odometry at its time, in the robot's start frame (the first pose is the origin).
+
+    \b
+    Example:
+      sonargrid import player pioneer.log --out pioneer.sonarlog --robot p3dx
+    """
+    from ..imports.player import PlayerImportWarning, import_player
+    from ..record.outputs import check_distinct
+
+    _check_out(out, force)
+    check_distinct({"--out": out}, {"LOGFILE": logfile, **({"--robot": Path(robot)} if Path(robot).suffix else {})})
+    profile = load_robot(robot)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PlayerImportWarning)
+        header, frame = import_player(logfile, profile, position, sonar, pose_lookup)
+    _echo_warnings(caught, PlayerImportWarning)
+    if start_pose is not None:
+        header["start_pose"] = list(start_pose)
+    make_dir(out.parent)
+    write_log(out, header, frame)
+    duration = float(frame["t_s"].iloc[-1] - frame["t_s"].iloc[0])
+    click.echo(f"{len(frame)} readings of {header['sonar_device']} (sonars {','.join(map(str, header['used_sonars']))}) "
+               f"over {duration:.1f} s, mounts from {header['mounts_from']} -> {out}", err=True)

@@ -171,7 +171,7 @@ def test_sweep_takes_a_bundled_name(tmp_path, monkeypatch):
 
 def test_unknown_names_are_one_line_errors(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    one_line_error(run_cli("sweep", "smok", "--dry-run"), "smok", "paper, peers, smoke, standard")
+    one_line_error(run_cli("sweep", "smok", "--dry-run"), "smok", "paper, peers, rosmap-truth, smoke, standard")
     one_line_error(run_cli("simulate", "nowhere", "--out", tmp_path / "out"), "nowhere", "paper-room")
     one_line_error(run_cli("simulate", "--drive", "u-turn", "--out", tmp_path / "out"), "u-turn", "uturn")
     one_line_error(run_cli("sim-robot", "--tcp", "127.0.0.1:0", "--world", "nowhere"), "nowhere", "paper-room")

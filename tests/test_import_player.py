@@ -116,6 +116,23 @@ def test_several_sonar_devices_need_a_choice(tmp_path):
         import_player(path, load_robot("p3dx"), sonar="ranger:0")
 
 
+def test_several_odometry_devices_need_a_choice(tmp_path):
+    moved = f"{HEAD} position2d 01 001 001 +5.000 +0.000 +0.000 +0.000 +0.000 +0.000 0"
+    path = write(tmp_path, ODOM, moved, f"{HEAD} sonar 00 001 001 0001 1.0", ODOM_LATER,
+                 moved.replace("0000000100.000", "0000000101.000"))
+    with pytest.raises(InputError, match=r"several odometry devices \(position2d:0, position2d:1\)"):
+        import_player(path, load_robot("p3dx"))
+    header, _ = import_player(path, load_robot("p3dx"), position="position2d:1")
+    assert header["position_device"] == "position2d:1" and header["start_odometry"] == [5000.0, 0.0, 0.0]
+
+
+def test_a_ranger_rangestamped_message_gives_its_ranges(tmp_path):
+    # 1:2: the ranges first, then have_geom (0: no geometry follows)
+    path = write(tmp_path, ODOM, f"{HEAD} ranger 00 001 002 0003 0.500 1.000 9.000 0", ODOM_LATER)
+    header, frame = import_player(path, load_robot("p3dx"))
+    assert frame["range_mm"].tolist() == [500, 1000, 5000] and header["sonar_device"] == "ranger:0"
+
+
 def test_a_log_without_sonar_or_odometry_says_which(tmp_path):
     with pytest.raises(InputError, match="no sonar messages"):
         import_player(write(tmp_path, ODOM, ODOM_LATER), load_robot("p3dx"))

@@ -121,18 +121,19 @@ def _rosmap(doc, pose: tuple[float, float, float], grid: Grid) -> np.ndarray:
 
     ros = load_rosmap(doc)
     start = (pose[0], pose[1], math.radians(pose[2]))  # the log's frame in the map's
-    iy, ix = np.indices(grid.shape)
-    cx, cy = out_of_frame(start, grid.x0 + (ix + 0.5) * grid.resolution, grid.y0 + (iy + 0.5) * grid.resolution)
+    gx = grid.x0 + (np.arange(grid.nx) + 0.5) * grid.resolution
+    gy = grid.y0 + (np.arange(grid.ny)[:, None] + 0.5) * grid.resolution
+    cx, cy = out_of_frame(start, gx, gy)  # every cell's centre, broadcast to (ny, nx)
     under = ros.state_at(cx, cy)
     out = np.full(grid.shape, UNKNOWN, dtype=np.int8)
     for state in (FREE, OCCUPIED):  # the stronger written last
         mx, my = ros.pixel_centres(ros.cells == state)
         lx, ly = in_frame(start, mx, my)
         with np.errstate(invalid="ignore", over="ignore"):
-            gx = np.floor((lx - grid.x0) / grid.resolution)
-            gy = np.floor((ly - grid.y0) / grid.resolution)
-        inside = (gx >= 0) & (gx < grid.nx) & (gy >= 0) & (gy < grid.ny)
-        out[gy[inside].astype(np.int64), gx[inside].astype(np.int64)] = state
+            ix = np.floor((lx - grid.x0) / grid.resolution)
+            iy = np.floor((ly - grid.y0) / grid.resolution)
+        inside = (ix >= 0) & (ix < grid.nx) & (iy >= 0) & (iy < grid.ny)
+        out[iy[inside].astype(np.int64), ix[inside].astype(np.int64)] = state
         out[under == state] = state
     return out
 

@@ -43,9 +43,9 @@ def report(run_dir, out, bins, force):
       sonargrid sweep && sonargrid report
       sonargrid report runs/smoke --out /tmp/smoke-report
     """
-    from ..report import build_report
+    from .. import api
 
-    outcome = build_report(run_dir or DEFAULT_RUN_DIR, out, bins, force=force)
+    outcome = api.report(run_dir or DEFAULT_RUN_DIR, out, bins, force=force)
     click.echo(f"{outcome.index}: {len(outcome.figures)} figures, summary in "
                f"{outcome.out_dir / 'summary.md'} and {outcome.out_dir / 'summary.json'}")
     for warning in outcome.warnings:

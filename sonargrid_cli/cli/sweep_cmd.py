@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from .. import _early_sigterm
-from ..resources import CONFIGS_DIR, find_config
+from ..resources import CONFIGS_DIR
 from .common import one_line_errors
 
 DEFAULT_CONFIG = CONFIGS_DIR / "paper.yaml"
@@ -100,9 +100,9 @@ def sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_s
 
 
 def _sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_size, quiet):
-    from ..sweep import load_config, run_sweep
+    from .. import api
 
-    cfg = load_config(find_config(config, "config") if config else DEFAULT_CONFIG)
+    cfg = api.load_sweep_config(config if config else DEFAULT_CONFIG)
     if dry_run:
         from ..sweep.runner import check_grid
 
@@ -115,7 +115,7 @@ def _sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_
         click.echo(f"points: {len(points)}")
         return
     try:
-        outcome = run_sweep(cfg, out, jobs, backend, scheduler, save_maps, new, progress=not quiet,
+        outcome = api.sweep(cfg, out, jobs, backend, scheduler, save_maps, new, progress=not quiet,
                             task_size=task_size)
     except KeyboardInterrupt:  # stopped while opening the run: nothing to report but how to go on
         click.echo(INTERRUPTED, err=True)

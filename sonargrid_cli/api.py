@@ -300,12 +300,11 @@ class RunResults:
         ``complete``, ``incomplete``, ``interrupted``, ``running``...
     """
 
-    def __init__(self, run_dir: str | Path):
+    def __init__(self, run, source=None):
         from .report.run import MapSource
-        from .report.run import open_run as _open
 
-        self.run = _open(run_dir)
-        self.source = MapSource(self.run)
+        self.run = run  # report.run.Run: what open_run read (the report holds one too)
+        self.source = source if source is not None else MapSource(run)
         self.dir, self.results, self.config = self.run.dir, self.run.results, self.run.config
         self.truth, self.status = self.run.truth, self.run.status
 
@@ -379,7 +378,9 @@ def open_run(run_dir: str | Path) -> RunResults:
     InputError
         When it is not a run, or its results are not a sweep's (one line naming the file).
     """
-    return RunResults(run_dir)
+    from .report.run import open_run as _open
+
+    return RunResults(_open(run_dir))
 
 
 def report(run_dir: str | Path, out: str | Path | None = None, bins: int | None = None, force: bool = False):

@@ -22,6 +22,7 @@ from ..errors import InputError, ParameterError, SonargridError
 from ..metrics import map_score, split_truth
 from . import figures_models, figures_sweep
 from .document import Document, Figure, Pre, Section, Table, Text
+from .explorer import explorer_section
 from .html import render_html
 from .markdown import render_markdown
 from .peers import combinations, peers_section
@@ -447,6 +448,19 @@ class _Builder:
                          "does the measure still rank the maps like the truth? The dashed lines mark "
                          f"{WEAK_RHO:g} and {GOOD_RHO:g}."))
 
+    def explorer(self) -> Section | None:
+        """The explorer over every map of the paper sections' points that did not fail (``explorer``)."""
+        from ..api import RunResults
+
+        points = self.run.ok["point"].to_numpy()
+        if not len(points):
+            return None
+        try:
+            maps = RunResults(self.run, self.source).maps(points)
+        except SonargridError as exc:
+            return Section("explorer", "5b. Explorer").add(Text(f"The maps could not be built: {exc}", "warning"))
+        return explorer_section(self.run, maps)
+
     def facts_section(self) -> Section:
         s = Section("facts", "6. Run facts")
         run, man = self.run, self.run.manifest
@@ -534,7 +548,8 @@ class _Builder:
                 if isinstance(b, Table) else {"text": b.text} for b in reproduced.blocks]
         doc.sections = [self.models_section(), self.compare_section(), self.vsdns_section(tables),
                         *([reproduced] if reproduced is not None else []),
-                        self.measures_section(), self.truth_section(analysis), self.facts_section()]
+                        self.measures_section(), self.truth_section(analysis),
+                        *[e for e in [self.explorer()] if e is not None], self.facts_section()]
         doc.sections += [p for p in [peers_section(self.all_run, self.source, self.fig)] if p is not None]
         if run is not self.all_run:
             model, fusion = combinations(self.all_run.results)[0]

@@ -35,6 +35,14 @@ class Pre:
     text: str
 
 
+@dataclass(frozen=True)
+class Html:
+    """A piece of the page made elsewhere (the explorer), with ``text`` for ``summary.md``."""
+
+    html: str
+    text: str
+
+
 @dataclass
 class Section:
     id: str

@@ -11,7 +11,7 @@ import base64
 from html import escape
 from pathlib import Path
 
-from .document import Document, Figure, Pre, Table, Text, cell
+from .document import Document, Figure, Html, Pre, Table, Text, cell
 
 STYLE = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;max-width:1180px;margin:0 auto;
@@ -62,6 +62,8 @@ def _block(block, figure_no: list[int]) -> str:
                 f"<tbody>{body}</tbody></table></div>")
     if isinstance(block, Pre):
         return f"<pre>{escape(block.text)}</pre>"
+    if isinstance(block, Html):
+        return block.html
     raise TypeError(f"unknown block {type(block).__name__}")
 
 

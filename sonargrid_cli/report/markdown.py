@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .document import Document, Figure, Pre, Table, Text, cell
+from .document import Document, Figure, Html, Pre, Table, Text, cell
 
 
 def _escape(text: str) -> str:
@@ -29,6 +29,8 @@ def _block(block, base: Path) -> str:
         return "\n".join([f"*{block.caption}*", "", head, rule, *rows])
     if isinstance(block, Pre):
         return "```\n" + block.text.rstrip() + "\n```"
+    if isinstance(block, Html):
+        return block.text
     raise TypeError(f"unknown block {type(block).__name__}")
 
 

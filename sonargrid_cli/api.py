@@ -20,6 +20,8 @@ file, a ``ParameterError`` naming the value), as on the command line.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -345,14 +347,19 @@ class RunResults:
                 continue
             built = make_model(model, **params)
             groups.setdefault((fusion, model, float(built.cone_deg)), []).append((k, built))
-        table = self.source.inputs().tables["a"] if groups else None
-        for (fusion, _, _), group in groups.items():
-            rule = rules.parse_label(fusion)[0]
-            size = batch_size(grid.n_cells)
-            for i in range(0, len(group), size):
-                part = group[i:i + size]
-                maps = rule.build_many(table, [b for _, b in part], 1, False).posteriors()
+        size = batch_size(grid.n_cells)
+        batches = [(fusion, group[i:i + size]) for (fusion, _, _), group in groups.items()
+                   for i in range(0, len(group), size)]
+        if batches:
+            table = self.source.inputs().tables["a"]
+
+            def build(batch):  # the kernels release the GIL: one thread per core
+                fusion, part = batch
+                maps = rules.parse_label(fusion)[0].build_many(table, [b for _, b in part], 1, False).posteriors()
                 out[[k for k, _ in part]] = maps
+
+            with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+                list(pool.map(build, batches))
         self.source.rebuilt += sum(len(g) for g in groups.values())
         return out
 

@@ -7,6 +7,7 @@ page, run script in it and send real mouse events (which a ``--dump-dom`` run ca
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import subprocess
@@ -18,17 +19,29 @@ FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-
          "--remote-debugging-pipe")
 
 
+def _above_four(fd: int) -> int:
+    """``fd`` moved to the lowest free descriptor above 4."""
+    moved = fcntl.fcntl(fd, fcntl.F_DUPFD, 5)
+    os.close(fd)
+    return moved
+
+
 class Browser:
     """Headless Chromium with one page attached; use as a context manager."""
 
     def __init__(self, executable: str, profile: Path, timeout: float = 60.0):
         to_browser_r, self._to_browser = os.pipe()
         self._from_browser, from_browser_w = os.pipe()
-        # the shell puts the pipe ends on fds 3 and 4, where Chromium looks for them
+        # the child's ends above fd 4, so that putting one on fd 3 cannot close the other
+        to_browser_r, from_browser_w = (_above_four(fd) for fd in (to_browser_r, from_browser_w))
+        # bash puts the pipe ends on fds 3 and 4, where Chromium looks for them (dash's redirections
+        # take single-digit descriptors only)
         script = f'exec "$0" "$@" 3<&{to_browser_r} 4>&{from_browser_w}'
         self.process = subprocess.Popen(
-            ["sh", "-c", script, executable, *FLAGS, f"--user-data-dir={profile}", "about:blank"],
-            pass_fds=(to_browser_r, from_browser_w), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            ["bash", "-c", script, executable, *FLAGS, f"--user-data-dir={profile}", "about:blank"],
+            pass_fds=(to_browser_r, from_browser_w), stdout=subprocess.DEVNULL,
+            stderr=open(profile.parent / f"{profile.name}.stderr", "wb"))
+        self._stderr = profile.parent / f"{profile.name}.stderr"
         os.close(to_browser_r)
         os.close(from_browser_w)
         self.timeout = timeout
@@ -52,7 +65,8 @@ class Browser:
         while b"\0" not in self._buffer:
             chunk = os.read(self._from_browser, 1 << 16)
             if not chunk:
-                raise RuntimeError("chromium closed the pipe")
+                tail = self._stderr.read_text(errors="replace").splitlines()[-5:]
+                raise RuntimeError("chromium closed the pipe; its last words: " + " | ".join(tail))
             self._buffer += chunk
         message, self._buffer = self._buffer.split(b"\0", 1)
         return json.loads(message)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")  # headless: no display is ever needed
+if "MPLBACKEND" not in os.environ:  # headless, unless a backend was chosen (a Jupyter kernel sets one)
+    matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 

@@ -6,11 +6,13 @@ cells (the paper's "units"), angles in degrees; red is occupied, blue empty.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")
+if "MPLBACKEND" not in os.environ:  # headless, unless a backend was chosen (a Jupyter kernel sets one)
+    matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 

@@ -8,11 +8,13 @@ Each function draws one PNG and returns its path; maps use
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")
+if "MPLBACKEND" not in os.environ:  # headless, unless a backend was chosen (a Jupyter kernel sets one)
+    matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 

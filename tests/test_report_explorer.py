@@ -29,7 +29,7 @@ def test_sprite_sheet_holds_every_map_north_up_in_the_report_colours():
     maps = rng.uniform(0, 1, (5, 3, 4))
     maps[:, 0, 0] = 0.5  # unknown
     maps[:, 0, 1], maps[:, 0, 2] = 0.0, 1.0
-    png, columns = explorer.sprite_sheet(maps)
+    png, columns = explorer.sprite_sheet(explorer.thumbnails(maps))
     image = Image.open(io.BytesIO(png))
     assert image.mode == "P" and columns == 2 and image.size == (2 * 4, 3 * 3)
     sheet, colours = np.asarray(image), _palette_rgb(image)
@@ -40,6 +40,21 @@ def test_sprite_sheet_holds_every_map_north_up_in_the_report_colours():
         assert tuple(colours[tile[0, 0]]) == (255, 255, 255)  # 0.5 is white
         blue, red = colours[tile[0, 1]], colours[tile[0, 2]]
         assert blue[2] > 200 > blue[0] and red[0] > 200 > red[2]  # empty blue, occupied red
+
+
+def test_large_maps_are_reduced_keeping_thin_walls_and_corridors():
+    side = 4 * explorer.THUMB_CELLS - 2  # blocks of 4 x 4 cells, the last partly padding
+    maps = np.full((2, side, side - 5), 0.5)
+    maps[0, 9, :] = 0.97  # a one-cell wall along row 9
+    maps[1, :, 13] = 0.0  # a one-cell free corridor along column 13
+    maps[1, 0, 12] = 0.6  # in the corridor's first block, less certain: the corridor wins
+    tiles = explorer.thumbnails(maps)
+    assert tiles.shape == (2, explorer.THUMB_CELLS, explorer.THUMB_CELLS - 1)
+    unknown, levels = explorer.LEVELS // 2, explorer.LEVELS - 1
+    np.testing.assert_array_equal(tiles[0, 2], round(0.97 * levels))  # row 9 lies in block row 2
+    assert (np.delete(tiles[0], 2, axis=0) == unknown).all()
+    np.testing.assert_array_equal(tiles[1][:, 3], 0)  # column 13 lies in block column 3
+    assert (np.delete(tiles[1], 3, axis=1) == unknown).all()
 
 
 def test_data_has_measures_truths_and_parameters_with_their_direction():

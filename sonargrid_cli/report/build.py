@@ -452,14 +452,12 @@ class _Builder:
         """The explorer over every map of the paper sections' points that did not fail (``explorer``)."""
         from ..api import RunResults
 
-        points = self.run.ok["point"].to_numpy()
-        if not len(points):
+        if self.run.ok.empty:
             return None
         try:
-            maps = RunResults(self.run, self.source).maps(points)
+            return explorer_section(self.run, RunResults(self.run, self.source).maps)
         except SonargridError as exc:
             return Section("explorer", "5b. Explorer").add(Text(f"The maps could not be built: {exc}", "warning"))
-        return explorer_section(self.run, maps)
 
     def facts_section(self) -> Section:
         s = Section("facts", "6. Run facts")

@@ -23,11 +23,12 @@ import io
 import json
 import math
 from html import escape
+from typing import Callable
 
 import numpy as np
 import pandas as pd
 
-from .document import Html, Section
+from .document import Html, Section, Text
 from .run import PARAMETER_LABELS, Run
 
 #: Quantisation levels of the thumbnails: odd, so that 0.5 is a level of its own.
@@ -36,6 +37,12 @@ LEVELS = 33
 SKIPPED = ("point", "build_ms", "error")
 #: Significant digits of the columns' values on the page.
 DIGITS = 4
+#: Thumbnails are at most this many cells a side (larger grids are reduced by blocks).
+THUMB_CELLS = 128
+#: More maps than this are not embedded (the page would pass 10 MB).
+MAX_MAPS = 5000
+#: Maps asked for at a time.
+CHUNK = 256
 
 
 def _palette() -> list[int]:
@@ -54,19 +61,35 @@ def quantise(maps: np.ndarray) -> np.ndarray:
     return np.clip(np.rint(np.asarray(maps, dtype=float) * (LEVELS - 1)), 0, LEVELS - 1).astype(np.uint8)
 
 
-def sprite_sheet(maps: np.ndarray) -> tuple[bytes, int]:
-    """The maps ``(K, ny, nx)`` as one palette PNG, ``columns`` tiles a row, each tile drawn north
-    up (row 0 of a map is the grid's bottom row); returns the PNG and ``columns``."""
+def thumbnails(maps: np.ndarray) -> np.ndarray:
+    """Maps ``(K, ny, nx)`` quantised (:func:`quantise`), and where a side exceeds
+    :data:`THUMB_CELLS`, reduced by whole blocks of cells to the block's value farthest from
+    unknown, so that a thin wall or a free corridor stays in the picture."""
+    q = quantise(maps)
+    k, ny, nx = q.shape
+    step = math.ceil(max(ny, nx) / THUMB_CELLS)
+    if step <= 1:
+        return q
+    ty, tx = math.ceil(ny / step), math.ceil(nx / step)
+    padded = np.full((k, ty * step, tx * step), LEVELS // 2, np.uint8)
+    padded[:, :ny, :nx] = q
+    blocks = padded.reshape(k, ty, step, tx, step).transpose(0, 1, 3, 2, 4).reshape(k, ty, tx, step * step)
+    far = np.abs(blocks.astype(np.int16) - LEVELS // 2).argmax(axis=-1)
+    return np.take_along_axis(blocks, far[..., None], axis=-1)[..., 0]
+
+
+def sprite_sheet(tiles: np.ndarray) -> tuple[bytes, int]:
+    """Thumbnails ``(K, ty, tx)`` (:func:`thumbnails`) as one palette PNG, ``columns`` tiles a row,
+    each drawn north up (row 0 of a map is the grid's bottom row); returns the PNG and ``columns``."""
     from PIL import Image
 
-    k, ny, nx = maps.shape
+    k, ny, nx = tiles.shape
     columns = max(1, math.ceil(math.sqrt(k * ny / nx)))
     rows = math.ceil(k / columns)
     sheet = np.full((rows * ny, columns * nx), LEVELS // 2, np.uint8)
-    q = quantise(maps)
     for i in range(k):
         r, c = divmod(i, columns)
-        sheet[r * ny:(r + 1) * ny, c * nx:(c + 1) * nx] = q[i][::-1]
+        sheet[r * ny:(r + 1) * ny, c * nx:(c + 1) * nx] = tiles[i][::-1]
     image = Image.fromarray(sheet, mode="P")
     image.putpalette(_palette())
     out = io.BytesIO()
@@ -114,18 +137,25 @@ def explorer_data(run: Run, frame: pd.DataFrame) -> dict:
     }
 
 
-def explorer_section(run: Run, maps: np.ndarray) -> Section | None:
-    """The explorer over ``run``'s rows without an error, ``maps`` their maps in the same order;
+def explorer_section(run: Run, maps_of: Callable[[np.ndarray], np.ndarray]) -> Section | None:
+    """The explorer over ``run``'s rows without an error; ``maps_of(points)`` gives their maps
+    (asked for :data:`CHUNK` at a time, so a large grid's stack never sits in memory whole).
     None when no ground-free measure has a value."""
     frame = run.ok.reset_index(drop=True)
     data = explorer_data(run, frame)
     if data["x"] is None:
         return None
-    png, columns = sprite_sheet(maps)
-    data.update(nx=int(maps.shape[2]), ny=int(maps.shape[1]), tiles=columns, canvas=CANVAS,
+    s = Section("explorer", "5b. Explorer: every map of the sweep, by eye")
+    if len(frame) > MAX_MAPS:
+        s.add(Text(f"This run has {len(frame)} maps, more than the {MAX_MAPS} the explorer embeds in a page: "
+                   "open the run from Python instead (sonargrid_cli.api.open_run(RUN).map(point)).", "warning"))
+        return s
+    points = frame["point"].to_numpy()
+    tiles = np.concatenate([thumbnails(maps_of(points[i:i + CHUNK])) for i in range(0, len(points), CHUNK)])
+    png, columns = sprite_sheet(tiles)
+    data.update(nx=int(tiles.shape[2]), ny=int(tiles.shape[1]), tiles=columns, canvas=CANVAS,
                 sprite="data:image/png;base64," + base64.b64encode(png).decode("ascii"))
     payload = json.dumps(data, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
-    s = Section("explorer", "5b. Explorer: every map of the sweep, by eye")
     caption = (f"Each dot is one of the {len(frame)} maps: choose a ground-free measure (x) and any other column "
                "(y). Hover over or click a dot to see its map and parameters (left), beside the map the x "
                "measure picks (red ring) and the truly best map by the y column when it is a truth score, "

@@ -66,11 +66,12 @@ def test_data_has_measures_truths_and_parameters_with_their_direction():
         model, parameters = "proposed", ("p1", "p5")
 
     data = explorer.explorer_data(FakeRun(), frame)
-    measures = {m["key"]: m["higher"] for m in data["measures"]}
-    assert measures == {"vsdns": False, "occupied_jaccard": True}  # a formula measure too
+    assert data["measures"] == ["vsdns", "occupied_jaccard"]  # a formula measure too
     assert data["columns"]["occupied_jaccard"] == [0.5, 0.75, 1.0]
     assert data["columns"]["vsdns"] == [0.3, 0.1, None]
-    assert data["truths"] == [{"key": "map_score", "higher": True}] and data["y"] == "map_score"
+    assert data["truths"] == ["map_score"] and data["y"] == "map_score"
+    # VSDNS lowest (NaN left out), the Jaccard and the map score highest
+    assert data["best"] == {"vsdns": 1, "occupied_jaccard": 2, "map_score": 1}
     assert data["columns"]["p5"] == [6.0, 6.0, 6.0]  # a parameter, even when constant
     assert "n_readings" not in data["columns"] and "build_ms" not in data["columns"]  # the same for all, no property
     assert data["labels"]["p5"] == "P5"

@@ -102,6 +102,12 @@ def _values(series) -> list:
     return [float(f"{x:.{DIGITS}g}") if math.isfinite(x) else None for x in v]
 
 
+def _best(values, higher_is_better: bool) -> int:
+    """Position of the best finite value (the first of equals), -1 when none is finite."""
+    v = np.asarray(pd.to_numeric(values, errors="coerce"), dtype=float) * (1.0 if higher_is_better else -1.0)
+    return int(np.nanargmax(v)) if np.isfinite(v).any() else -1
+
+
 def explorer_data(run: Run, frame: pd.DataFrame) -> dict:
     """What the page's script reads: the columns, which are measures and truths (with their
     direction), the parameters and the x and y to show first."""
@@ -128,10 +134,13 @@ def explorer_data(run: Run, frame: pd.DataFrame) -> dict:
         "parameters": parameters,
         "labels": {**{p: PARAMETER_LABELS.get(p, p) for p in run.parameters},
                    **{m.key: m.label for m in measures}, **{t.key: t.label for t in truths}},
-        "measures": [{"key": m.key, "higher": m.higher_is_better} for m in measures],
-        "truths": [{"key": t.key, "higher": t.higher_is_better} for t in truths],
+        "measures": [m.key for m in measures],
+        "truths": truth_keys,
         "others": [c for c in others if c not in truth_keys],
         "columns": columns,
+        # each measure's pick and each truth's best, at full precision (the columns are rounded)
+        "best": {**{m.key: _best(m.values(frame), m.higher_is_better) for m in measures},
+                 **{t.key: _best(frame[t.key], t.higher_is_better) for t in truths}},
         "x": measures[0].key if measures else None,
         "y": "map_score" if "map_score" in truth_keys else (truth_keys or [None])[0],
     }
@@ -199,22 +208,12 @@ SCRIPT = r"""
   var xs = document.getElementById('ex-x'), ys = document.getElementById('ex-y');
   function label(k) { return D.labels[k] || k; }
   function option(sel, k) { var o = document.createElement('option'); o.value = k; o.textContent = label(k); sel.appendChild(o); }
-  D.measures.forEach(function (m) { option(xs, m.key); });
-  D.truths.concat(D.measures).forEach(function (m) { option(ys, m.key); });
+  D.measures.forEach(function (k) { option(xs, k); });
+  D.truths.concat(D.measures).forEach(function (k) { option(ys, k); });
   D.others.forEach(function (k) { option(ys, k); });
-  xs.value = D.x; ys.value = D.y || D.measures[D.measures.length > 1 ? 1 : 0].key;
-  function direction(k) {
-    var all = D.measures.concat(D.truths);
-    for (var i = 0; i < all.length; i++) if (all[i].key === k) return all[i].higher ? 1 : -1;
-    return 0;
-  }
-  function isTruth(k) { return D.truths.some(function (t) { return t.key === k; }); }
-  function best(k) {  // index of the best finite value of column k, or -1
-    var v = D.columns[k], sign = direction(k), at = -1;
-    if (!v || !sign) return -1;
-    for (var i = 0; i < N; i++) if (v[i] !== null && (at < 0 || sign * v[i] > sign * v[at])) at = i;
-    return at;
-  }
+  xs.value = D.x; ys.value = D.y || D.measures[D.measures.length > 1 ? 1 : 0];
+  function isTruth(k) { return D.truths.indexOf(k) >= 0; }
+  function best(k) { return k in D.best ? D.best[k] : -1; }  // a measure's pick, a truth's best
   function truthKey() { return isTruth(ys.value) ? ys.value : (D.columns.map_score ? 'map_score' : null); }
   function draw(canvas, i) {
     var s = Math.max(1, Math.floor(D.canvas / Math.max(D.nx, D.ny)));  // whole pixels per cell
@@ -243,7 +242,7 @@ SCRIPT = r"""
     draw(document.getElementById('ex-map-point'), i);
     caption('point', i, 'this map');
     var rows = '<tr><th>point</th><td>' + D.points[i] + '</td></tr><tr><th>model, fusion</th><td>' + D.model[i] + ', ' + D.fusion[i] + '</td></tr>';
-    var keys = D.parameters.concat([xs.value, ys.value]).concat(D.truths.map(function (t) { return t.key; }));
+    var keys = D.parameters.concat([xs.value, ys.value]).concat(D.truths);
     keys.filter(function (k, j) { return keys.indexOf(k) === j; }).forEach(function (k) {
       rows += '<tr><th>' + label(k) + '</th><td>' + fmt(D.columns[k] ? D.columns[k][i] : null) + '</td></tr>';
     });

@@ -219,9 +219,11 @@ def test_ds_mean_conflict_and_an_unvisited_map():
 
 # ----------------------------------------------------------------------------- HIMM
 
-def reference_himm(readings, grid, gro=False, order=None):
-    """Certainty values (ny, nx) by the rules of fusion/himm.py, reading by reading, from coordinates."""
+def reference_himm(readings, grid, gro=False, order=None, shown=False):
+    """Certainty values (ny, nx) by the rules of fusion/himm.py, reading by reading, from coordinates;
+    ``shown``: the map shown and scored instead, CV / 15 where a reading touched the cell, else 0.5."""
     cv = np.zeros(grid.shape)
+    seen = np.zeros(grid.shape, bool)
     res = grid.resolution
     xs = grid.x0 + (np.arange(grid.nx) + 0.5) * res
     ys = grid.y0 + (np.arange(grid.ny) + 0.5) * res
@@ -244,13 +246,15 @@ def reference_himm(readings, grid, gro=False, order=None):
                     continue
                 if (iy, ix) != echo and (r[iy, ix] <= s if free else r[iy, ix] < s - 0.5):
                     cv[iy, ix] = max(cv[iy, ix] - 1, 0)
+                    seen[iy, ix] = True
         if echo is not None:
             cv[echo] = min(cv[echo] + 3, 15)
+            seen[echo] = True
             if gro:
                 iy, ix = echo
                 window = cv[max(iy - 1, 0):iy + 2, max(ix - 1, 0):ix + 2]
                 cv[echo] = min(0.5 * window.sum() + 0.5 * cv[echo], 15)
-    return cv
+    return np.where(seen, cv / 15, 0.5) if shown else cv
 
 
 @settings(max_examples=8, deadline=None)
@@ -270,10 +274,10 @@ def test_himm_map_equals_the_sequential_reference(seed, gro, policy):
     table = build_table(readings, GRID, 25.0, 1.0, "free")
     hm = build_himm_map(table, parts=2, gro=gro)
     np.testing.assert_allclose(hm.cv[0].reshape(GRID.shape), reference_himm(readings, GRID, gro), atol=1e-12)
-    np.testing.assert_allclose(hm.posterior(), reference_himm(readings, GRID, gro) / 15, atol=1e-12)
+    np.testing.assert_allclose(hm.posterior(), reference_himm(readings, GRID, gro, shown=True), atol=1e-12)
     for part in range(2):
         order = [k for k in range(len(readings)) if k % 2 == part]
-        np.testing.assert_allclose(hm.part_posterior(part) * 15, reference_himm(readings, GRID, gro, order),
+        np.testing.assert_allclose(hm.part_posterior(part), reference_himm(readings, GRID, gro, order, shown=True),
                                    atol=1e-12)
 
 
@@ -310,6 +314,18 @@ def test_himm_clamps_at_fifteen_and_a_free_reading_decrements_to_max_range():
     assert cv[5, 8] == 9 - 0  # r = 8 > 7: beyond the free reading's max range, untouched
     cv = himm_cv(along_x(*[(5, 7)] * 3, (5, 7), no_echo=[False] * 3 + [True]))
     assert cv[5, 7] == 8  # r = 7 <= 7: decremented
+
+
+def test_himm_unseen_cells_are_unknown():
+    # one echo at cell (10, 10): the axis cells before it are seen (CV 0, shown 0), the echo
+    # cell 3 / 15, and every cell no reading touched 0.5, not HIMM's CV 0 (certain free)
+    hm = build_himm_map(build_table(along_x((10, 10)), ROW_GRID, 15.0, 1.0), parts=2)
+    shown = hm.posterior()
+    assert shown[10, 10] == pytest.approx(0.2) and shown[10, 3] == 0.0
+    assert shown[11, 10] == 0.5 and shown[10, 15] == 0.5 and shown[0, 0] == 0.5
+    assert np.count_nonzero(shown != 0.5) == 11  # cells 0..9 of row 10 and the echo cell
+    # reading 0 is of cycle 0: part 1 saw nothing, so all of it is unknown
+    assert np.array_equal(hm.part_posterior(0), shown) and np.all(hm.part_posterior(1) == 0.5)
 
 
 def test_himm_growth_rate_operator_by_hand():

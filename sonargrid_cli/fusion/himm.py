@@ -23,8 +23,12 @@ The choices made here, from the table's rows (r, alpha in cells and degrees):
   decremented first, then the echo cell is incremented (and the GRO reads them);
 - a no-echo reading (kept as ``free``) decrements the axis cells with r <= s (its max
   range) and increments nothing.
-CVs are floats: the GRO's 0.5 weights make halves. Unseen cells read 0 (HIMM has no
-"unknown"); the map shown is CV / 15.
+CVs are floats: the GRO's 0.5 weights make halves. The map shown and scored is CV / 15
+where a reading touched the cell (decremented, even if clamped at 0, or incremented), and
+0.5, unknown, where none did. HIMM itself has no "unknown" (an unseen cell holds CV 0, as
+certain free as a cell swept empty a hundred times); scored so, cells no sonar ever
+sensed counted as correct free space and made most of HIMM's map score on the bundled
+room (issue 17), which is credit for the cells it never saw, not for its map.
 """
 
 from __future__ import annotations
@@ -66,13 +70,15 @@ def _gro(cv, m, c, nx, ny):
 
 
 @njit(cache=True, nogil=True)
-def _decrement(cv, m, c):
+def _decrement(cv, seen, m, c):
     cv[m, c] = max(cv[m, c] - I_MINUS, 0.0)
+    seen[m, c] = True
 
 
 @njit(cache=True, nogil=True)
-def _increment(cv, m, c, gro, nx, ny):
+def _increment(cv, seen, m, c, gro, nx, ny):
     cv[m, c] = min(cv[m, c] + I_PLUS, CV_MAX)
+    seen[m, c] = True
     if gro:
         cv[m, c] = min(_gro(cv, m, c, nx, ny), CV_MAX)
 
@@ -96,11 +102,13 @@ def _echo_row(r, alpha, lo, hi, s_k):
 
 
 @njit(cache=True, nogil=True)
-def accumulate_himm(offsets, cell, r, alpha, s, free, cycle, parts, gro, nx, ny, cv):
+def accumulate_himm(offsets, cell, r, alpha, s, free, cycle, parts, gro, nx, ny, cv, seen):
     """Apply every reading, in log order, to the certainty values ``cv`` (maps, cells).
 
     Row 0 is the whole log; with ``parts > 1`` row ``1 + cycle[k] % parts`` also takes
-    reading k (each part in its own log order). Rows start at 0.
+    reading k (each part in its own log order). Rows start at 0. ``seen`` (as ``cv``,
+    False at the start) becomes True in every cell a reading decrements or increments.
+    The GRO reads its neighbours' CVs, seen or not: HIMM's 0 is what it adds.
     """
     for k in range(offsets.size - 1):
         s_k = s[k]
@@ -118,33 +126,38 @@ def accumulate_himm(offsets, cell, r, alpha, s, free, cycle, parts, gro, nx, ny,
                 continue
             if r_j * math.sin(math.radians(a)) > AXIS_HALFWIDTH:
                 continue
-            _decrement(cv, 0, cell[j])
+            _decrement(cv, seen, 0, cell[j])
             if parts > 1:
-                _decrement(cv, part, cell[j])
+                _decrement(cv, seen, part, cell[j])
         if echo >= 0:
-            _increment(cv, 0, cell[echo], gro, nx, ny)
+            _increment(cv, seen, 0, cell[echo], gro, nx, ny)
             if parts > 1:
-                _increment(cv, part, cell[echo], gro, nx, ny)
+                _increment(cv, seen, part, cell[echo], gro, nx, ny)
 
 
 @dataclass(frozen=True)
 class HimmMap:
-    """Certainty values (maps, cells): row 0 the whole log, rows 1.. the parts (when parts > 1)."""
+    """Certainty values (maps, cells): row 0 the whole log, rows 1.. the parts (when parts > 1);
+    ``seen`` marks, per row, the cells a reading touched."""
 
     grid: Grid
     parts: int
     cv: np.ndarray
+    seen: np.ndarray
+
+    def _map(self, row: int) -> np.ndarray:
+        """CV / 15 where seen, 0.5 (unknown) elsewhere, shape (ny, nx)."""
+        return np.where(self.seen[row], self.cv[row] / CV_MAX, 0.5).reshape(self.grid.shape)
 
     def posterior(self) -> np.ndarray:
-        """CV / 15, shape (ny, nx)."""
-        return (self.cv[0] / CV_MAX).reshape(self.grid.shape)
+        """CV / 15 of the cells a reading touched, 0.5 elsewhere, shape (ny, nx)."""
+        return self._map(0)
 
     def part_posterior(self, part: int) -> np.ndarray:
         """The map of the readings of firing cycles ``part, part + parts, ...`` alone."""
         if not 0 <= part < self.parts:
             raise ValueError(f"part must lie in [0, {self.parts}) (got {part})")
-        row = 0 if self.parts == 1 else 1 + part
-        return (self.cv[row] / CV_MAX).reshape(self.grid.shape)
+        return self._map(0 if self.parts == 1 else 1 + part)
 
     moments = None  # HIMM has no P(s|O): no VSDNS
 
@@ -167,6 +180,7 @@ def build_himm_map(table: GeometryTable, parts: int = 1, gro: bool = False) -> H
     table.check_serves(AXIS_CONE_DEG, ECHO_REACH)
     grid = table.grid
     cv = np.zeros((1 if parts == 1 else parts + 1, grid.n_cells))
+    seen = np.zeros(cv.shape, dtype=np.bool_)
     accumulate_himm(table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
-                    parts, bool(gro), grid.nx, grid.ny, cv)
-    return HimmMap(grid, parts, cv)
+                    parts, bool(gro), grid.nx, grid.ny, cv, seen)
+    return HimmMap(grid, parts, cv, seen)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import GeometryTable, Grid
-from ..models.evaluate import extent_passes, specialise
+from ..models.evaluate import extent_passes, model_rows, specialise
 from .bayes_kernels import accumulate_map, accumulate_maps
 
 
@@ -105,14 +105,14 @@ def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True)
     """
     if parts < 1:
         raise ValueError(f"parts must be >= 1 (got {parts})")
-    table.check_serves(model.cone_deg, model.region1_halfwidth)
+    walked, cone, halfwidth = model_rows(table, model)
     n = table.grid.n_cells
     logodds = np.zeros((parts, n))
     count = np.zeros(n, dtype=np.int64)
     total = np.zeros(n)
     total_sq = np.zeros(n)
-    specialise(accumulate_map, model)(model.params(), float(model.cone_deg), float(model.region1_halfwidth),
-                   table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
+    specialise(accumulate_map, model)(model.params(), cone, halfwidth,
+                   walked.offsets, walked.cell, walked.r, walked.alpha, walked.s, walked.free, walked.cycle,
                    logodds, moments, count, total, total_sq)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)
 
@@ -173,7 +173,7 @@ def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = Tru
     n, k = table.grid.n_cells, len(models)
     out = EvidenceMaps(table.grid, np.empty((k, parts, n)), np.zeros((k, n), dtype=np.int64),
                        np.zeros((k, n)), np.zeros((k, n)))
-    for params, cone, halfwidth, members in passes:
-        kernel(params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
-               table.free, table.cycle, members, out.part_logodds, moments, out.count, out.total, out.total_sq)
+    for params, cone, halfwidth, members, walked in passes:
+        kernel(params, cone, halfwidth, walked.offsets, walked.cell, walked.r, walked.alpha, walked.s,
+               walked.free, walked.cycle, members, out.part_logodds, moments, out.count, out.total, out.total_sq)
     return out

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..geometry import GeometryTable, Grid
-from ..models.evaluate import N_COEFFICIENTS, cell_value, extent_passes, reading_coefficients, specialise
+from ..models.evaluate import N_COEFFICIENTS, cell_value, extent_passes, model_rows, reading_coefficients, specialise
 
 
 @njit(cache=True, nogil=True)
@@ -243,7 +243,7 @@ def build_ds_map(table: GeometryTable, model, parts: int = 1) -> DempsterMap:
     """Fuse every reading of the table under ``model`` by Dempster's rule, in log order."""
     if parts < 1:
         raise ValueError(f"parts must be >= 1 (got {parts})")
-    table.check_serves(model.cone_deg, model.region1_halfwidth)
+    walked, cone, halfwidth = model_rows(table, model)
     rows = 1 if parts == 1 else parts + 1
     n = table.grid.n_cells
     masses = np.zeros((rows, n, 3))
@@ -251,8 +251,8 @@ def build_ds_map(table: GeometryTable, model, parts: int = 1) -> DempsterMap:
     conflict = np.zeros((rows, n))
     updates = np.zeros((rows, n), dtype=np.int64)
     events = np.zeros(rows, dtype=np.int64)
-    specialise(accumulate_ds, model)(model.params(), float(model.cone_deg), float(model.region1_halfwidth),
-                  table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
+    specialise(accumulate_ds, model)(model.params(), cone, halfwidth,
+                  walked.offsets, walked.cell, walked.r, walked.alpha, walked.s, walked.free, walked.cycle,
                   parts, masses, conflict, updates, events)
     return DempsterMap(table.grid, parts, masses, conflict, updates, events)
 
@@ -302,8 +302,8 @@ def build_ds_maps(table: GeometryTable, models, parts: int = 1) -> DempsterMaps:
     n, k = table.grid.n_cells, len(models)
     out = DempsterMaps(table.grid, parts, np.empty((k, rows, n, 3)), np.empty((k, rows, n)),
                        np.empty((k, rows, n), dtype=np.int64), np.empty((k, rows), dtype=np.int64))
-    for params, cone, halfwidth, members in passes:
-        kernel(params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
-               table.free, table.cycle, parts, members, out.masses, out.conflict, out.updates,
+    for params, cone, halfwidth, members, walked in passes:
+        kernel(params, cone, halfwidth, walked.offsets, walked.cell, walked.r, walked.alpha, walked.s,
+               walked.free, walked.cycle, parts, members, out.masses, out.conflict, out.updates,
                out.total_conflict_events)
     return out

@@ -19,7 +19,7 @@ from .cone import build_cone_table
 from .grid import Grid
 from .poses import Readings
 
-ARRAYS = ("offsets", "cell", "r", "alpha", "s", "free", "cycle")
+ARRAYS = ("offsets", "cell", "r", "alpha", "s", "free", "cycle", "x", "y", "heading")
 MAX_RANGE_POLICIES = ("drop", "free")
 
 
@@ -29,8 +29,11 @@ class GeometryTable:
 
     ``offsets[k]:offsets[k + 1]`` are reading k's rows. ``free[k]`` marks a max-range
     reading kept as empty-space evidence (policy ``free``); ``cycle[k]`` is its firing
-    cycle in the log (for the maps of even and odd cycles). ``max_cone_deg`` and
-    ``max_region1`` (cells) bound the models this table can serve.
+    cycle in the log (for the maps of even and odd cycles). ``x``, ``y`` and ``heading``
+    are each reading's sensor pose (cells from the grid's lower-left corner, radians):
+    a model with its own raster (MRPT's, ``models/mrpt_raster.py``) draws its cells from
+    them, where the rows' cell-centre geometry cannot say which cells it fills.
+    ``max_cone_deg`` and ``max_region1`` (cells) bound the models this table can serve.
     """
 
     grid: Grid
@@ -43,6 +46,9 @@ class GeometryTable:
     s: np.ndarray
     free: np.ndarray
     cycle: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    heading: np.ndarray
 
     @property
     def n_readings(self) -> int:
@@ -131,4 +137,6 @@ def build_table(readings: Readings, grid: Grid, max_cone_deg: float, max_region1
         np.ascontiguousarray(readings.heading[keep]), np.ascontiguousarray(reach),
         float(max_cone_deg), grid.nx, grid.ny)
     return GeometryTable(grid, float(max_cone_deg), float(max_region1), offsets, cell, r, alpha,
-                         np.ascontiguousarray(s), free, np.ascontiguousarray(readings.cycle[keep]))
+                         np.ascontiguousarray(s), free, np.ascontiguousarray(readings.cycle[keep]),
+                         np.ascontiguousarray(cx), np.ascontiguousarray(cy),
+                         np.ascontiguousarray(readings.heading[keep], dtype=np.float64))

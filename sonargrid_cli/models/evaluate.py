@@ -12,6 +12,7 @@ them for that model: each formula is written once, and no kernel pays for a disp
 
 from __future__ import annotations
 
+import math
 import threading
 import types
 
@@ -74,25 +75,44 @@ def _specialised_copy(kernel, entry):
     return njit(**{**options, "cache": entry.builtin})(copy)
 
 
+def model_rows(table, model):
+    """``(rows, cone, region1_halfwidth)``: the table a kernel walks for ``model`` and what bounds it.
+
+    For most models the geometry table itself, cut by the model's cone and Region 1 (refused
+    if the table cannot serve them). A model with its own raster (``ModelEntry.raster``)
+    walks its raster's rows, every one of them: cone and reach are unbounded.
+    """
+    entry = registry.entry_for(model)
+    if entry.raster is not None:
+        return entry.raster(table, model), math.inf, math.inf
+    table.check_serves(model.cone_deg, model.region1_halfwidth)
+    return table, float(model.cone_deg), float(model.region1_halfwidth)
+
+
 def extent_passes(kernel, table, models, parts: int, caller: str):
     """What a batched build runs: ``(kernel for the model, passes)``, one pass per extent.
 
     ``models`` are K parameter sets of one model; each pass is ``(params (k, n_params), cone,
-    region1_halfwidth, members)`` for the sets sharing that cone and Region-1 half-width
-    (they skip the same rows), ``members`` their indices in ``models``. Refuses parts < 1,
-    mixed models and a set the table cannot serve, naming ``caller``.
+    region1_halfwidth, members, rows)`` for the sets sharing that cone and Region-1
+    half-width (they skip the same rows) or, for a model with its own raster, that raster
+    (:func:`model_rows`); ``members`` are their indices in ``models``, ``rows`` the table the
+    pass walks. Refuses parts < 1, mixed models and a set the table cannot serve, naming ``caller``.
     """
     if parts < 1:
         raise ValueError(f"parts must be >= 1 (got {parts})")
     names = {m.name for m in models}
     if len(names) != 1:
         raise ValueError(f"{caller} fuses sets of one model (got {sorted(names)})")
-    groups: dict[tuple[float, float], list[int]] = {}
+    entry = registry.entry_for(models[0])
+    groups: dict[tuple, list[int]] = {}
     for i, m in enumerate(models):
-        table.check_serves(m.cone_deg, m.region1_halfwidth)
-        groups.setdefault((float(m.cone_deg), float(m.region1_halfwidth)), []).append(i)
-    passes = [(np.array([models[i].params() for i in members], dtype=np.float64), cone, halfwidth,
-               np.array(members, dtype=np.int64)) for (cone, halfwidth), members in groups.items()]
+        key = entry.raster_key(m) if entry.raster is not None else (float(m.cone_deg), float(m.region1_halfwidth))
+        groups.setdefault(key, []).append(i)
+    passes = []
+    for members in groups.values():
+        rows, cone, halfwidth = model_rows(table, models[members[0]])
+        passes.append((np.array([models[i].params() for i in members], dtype=np.float64), cone, halfwidth,
+                       np.array(members, dtype=np.int64), rows))
     return specialise(kernel, models[0]), passes
 
 

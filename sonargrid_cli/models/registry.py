@@ -77,7 +77,13 @@ def constraint(text: str, names: str, test: Callable[..., np.ndarray]) -> Constr
 
 @dataclass(frozen=True)
 class Parameter:
-    """One model parameter. ``default`` None: filled from the log (``from_log``) when left out."""
+    """One model parameter. ``default`` None: filled from the log (``from_log``) when left out.
+
+    ``source`` says where the default comes from, so that a "default" row is not taken for
+    the tool's or the authors' own when it is ours: ``"MRPT: COccupancyGridMap2D.h,
+    TInsertionOptions"``, ``"authors: ..."``, ``"ours: ..."`` (the help and the report
+    print it; empty for a plugin that says nothing, printed as "source not stated").
+    """
 
     name: str
     default: float | None
@@ -85,6 +91,7 @@ class Parameter:
     label: str
     doc: str
     from_log: str | None = None
+    source: str = ""
 
     def __post_init__(self) -> None:
         if (self.default is None) != (self.from_log is not None) or (
@@ -101,6 +108,11 @@ class ModelEntry:
     ``reading``/``cell`` are the compiled functions the kernels call (module docstring);
     ``n_coefficients`` how many values ``reading`` writes for ``cell``. ``cls`` builds a
     model instance from the parameters; it has a ``name`` attribute equal to the entry's.
+
+    ``raster``, for a model that decides its cells itself (MRPT's scan fill cannot be told
+    from a cell's r and alpha): ``raster(table, model)`` returns the table the kernels walk
+    for that model, one row per cell it updates, its (r, alpha) what ``cell`` reads, served
+    for any cone; sets with equal ``raster_key(model)`` share one.
     """
 
     name: str
@@ -113,8 +125,12 @@ class ModelEntry:
     title: str = ""
     cone_parameter: str = ""  # the parameter that is the cone's half-width, if one is
     n_coefficients: int = DEFAULT_COEFFICIENTS
+    raster: Callable | None = field(default=None, repr=False, compare=False)
+    raster_key: Callable | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if (self.raster is None) != (self.raster_key is None):
+            raise ValueError(f"model {self.name}: give raster and raster_key together")
         if self.cone_parameter and self.cone_parameter not in self.parameters:
             raise ValueError(f"model {self.name}: cone_parameter {self.cone_parameter!r} is not a parameter")
         if getattr(self.cls, "name", None) != self.name:
@@ -143,14 +159,22 @@ class ModelEntry:
     @property
     def source_files(self) -> tuple[Path, ...]:
         """The files of the model's class and compiled functions (keyed by the run fingerprint)."""
-        return tuple(sorted({Path(inspect.getsourcefile(getattr(f, "py_func", f)))
-                             for f in (self.cls, self.reading, self.cell)}))
+        functions = (self.cls, self.reading, self.cell) + ((self.raster,) if self.raster else ())
+        return tuple(sorted({Path(inspect.getsourcefile(getattr(f, "py_func", f))) for f in functions}))
 
     def help(self) -> str:
         """One line for CLI help: ``name: p (default unit), ...``."""
         parts = [f"{p.name} ({'from the log' if p.default is None else f'{p.default:g}'}"
                  f"{' ' + p.unit if p.unit else ''})" for p in self.parameter_specs]
         return f"{self.name}: {', '.join(parts)}"
+
+    def sources(self) -> str:
+        """Where the defaults come from, one clause per source: ``half_aperture, ...: MRPT: ...; ...: ours``."""
+        by_source: dict[str, list[str]] = {}
+        for p in self.parameter_specs:
+            if p.default is not None:
+                by_source.setdefault(p.source or "source not stated", []).append(p.name)
+        return "; ".join(f"{', '.join(names)}: {source}" for source, names in by_source.items())
 
 
 MODELS: dict[str, ModelEntry] = {}

@@ -199,7 +199,7 @@ def compile_batched_kernel(model_name: str) -> None:
     except Exception:  # e.g. a model registered in the sweep's process only: its points say so
         return
     arrays = [np.zeros(1, np.int64), np.zeros(0, np.int32), np.zeros(0), np.zeros(0), np.zeros(0),
-              np.zeros(0, bool), np.zeros(0, np.int64)]
+              np.zeros(0, bool), np.zeros(0, np.int64), np.zeros(0), np.zeros(0), np.zeros(0)]
     for a in arrays:
         a.flags.writeable = False  # as np.load(mmap_mode="r") gives them
     build_maps(GeometryTable(Grid(1.0, 1, 1), 360.0, math.inf, *arrays), [model], parts=2)

@@ -1,7 +1,8 @@
 """The peers' sonar models (Moravec-Elfes, ROS range_sensor_layer, MRPT) against their published formulas.
 
-The models are not wired into ``models.evaluate`` yet, so these tests call each
-module's compiled ``*_reading`` / ``*_cell`` pair directly, as the map kernel does.
+These tests call each module's compiled ``*_reading`` / ``*_cell`` pair directly, as the
+map kernel does. MRPT's cells come from its raster (``tests/test_mrpt_raster.py`` checks it
+against a port of MRPT's insertion); here only the value of a cell's hits.
 """
 
 import math
@@ -14,10 +15,10 @@ from hypothesis import strategies as st
 from sonargrid_cli.errors import ParameterError
 from sonargrid_cli.models import registry
 from sonargrid_cli.models.elfes import ElfesModel, elfes_cell, elfes_reading
-from sonargrid_cli.models.mrpt import MrptModel, mrpt_cell, mrpt_reading, p2l
+from sonargrid_cli.models.mrpt import MrptModel, kernel_cell, kernel_reading, p2l
 from sonargrid_cli.models.ros import RosRangeModel, ros_cell, ros_reading
 
-FUNCTIONS = {"elfes": (elfes_reading, elfes_cell), "ros": (ros_reading, ros_cell), "mrpt": (mrpt_reading, mrpt_cell)}
+FUNCTIONS = {"elfes": (elfes_reading, elfes_cell), "ros": (ros_reading, ros_cell)}
 
 
 def p_of(model, r, alpha, s, free=False, compiled=True):
@@ -150,10 +151,20 @@ def test_ros_clear_on_max_reading():
 
 # --- MRPT COccupancyGridMap2D -----------------------------------------------------------
 
-MRPT_DEFAULT = MrptModel()  # half_aperture 15, maxOccupancyUpdateCertainty 0.65
+MRPT_DEFAULT = MrptModel()  # half_aperture 10, maxOccupancyUpdateCertainty 0.65
 # p2l(0.65): j = int(0.65 * 127) = 82; round(16 * ln(82 / 45)) = round(9.601) = 10
 P_FREE = sigmoid(-10 / 16)  # 1 / (1 + e^0.625) = 0.348645
 P_OCC = sigmoid(3 * 10 / 16)  # 1 / (1 + e^-1.875) = 0.867036
+
+
+def mrpt_p(model, chord_hits, triangle_hits, compiled=True):
+    """P(s|O) of a cell one reading's raster hit so often, as the kernels compute it."""
+    reading, cell = kernel_reading, kernel_cell
+    if not compiled:
+        reading, cell = reading.py_func, cell.py_func
+    c = np.empty((registry.get("mrpt").n_coefficients, 1))
+    reading(model.params(), 20.0, False, c[:, 0])
+    return cell(c, 0, float(chord_hits), float(triangle_hits))
 
 
 def test_mrpt_p2l_matches_its_table():
@@ -165,46 +176,17 @@ def test_mrpt_p2l_matches_its_table():
     assert P_OCC == pytest.approx(0.867036, abs=1e-6)
 
 
-def test_mrpt_triangle_and_chord_hand_computed():
-    # s = 20, cos 15 = 0.965926: triangle r cos(alpha) <= 19 * 0.965926 = 18.3526;
-    # chord |r cos(alpha) - 19.3185| <= 0.5, i.e. [18.8185, 19.8185]
-    assert p_of(MRPT_DEFAULT, 10.0, 0.0, 20) == pytest.approx(P_FREE)
-    assert p_of(MRPT_DEFAULT, 18.3, 0.0, 20) == pytest.approx(P_FREE)
-    assert p_of(MRPT_DEFAULT, 18.5, 0.0, 20) == 0.5  # between the triangle and the chord
-    assert p_of(MRPT_DEFAULT, 19.3, 0.0, 20) == pytest.approx(P_OCC)
-    assert p_of(MRPT_DEFAULT, 20.0, 0.0, 20) == 0.5  # the chord passes inside the echo's arc
-    assert p_of(MRPT_DEFAULT, 20.0, 15.0, 20) == pytest.approx(P_OCC)  # 20 cos 15 = 19.3185
-    assert p_of(MRPT_DEFAULT, 20.5, 15.0, 20) == pytest.approx(P_OCC)  # 19.8017 <= 19.8185
-    assert p_of(MRPT_DEFAULT, 20.0, 15.01, 20) == 0.5
-    assert p_of(MRPT_DEFAULT, 0.5, 0.0, 0.9) == 0.5  # shorter than a cell: skipped
-
-
-def test_mrpt_certainties_and_free_reading():
-    # maxFreenessUpdateCertainty 0.8: p2l = 22, P = 1 / (1 + e^(22 / 16)) = 0.201813
+@pytest.mark.parametrize("compiled", [True, False])
+def test_mrpt_hits_hand_computed(compiled):
+    assert mrpt_p(MRPT_DEFAULT, 0, 1, compiled) == pytest.approx(P_FREE)
+    assert mrpt_p(MRPT_DEFAULT, 1, 0, compiled) == pytest.approx(P_OCC)
+    assert mrpt_p(MRPT_DEFAULT, 2, 0, compiled) == pytest.approx(sigmoid(60 / 16))  # a double chord hit: level 60
+    assert mrpt_p(MRPT_DEFAULT, 0, 2, compiled) == pytest.approx(sigmoid(-20 / 16))
+    assert mrpt_p(MRPT_DEFAULT, 1, 1, compiled) == pytest.approx(sigmoid(20 / 16))  # 0.777300
+    # maxFreenessUpdateCertainty 0.8: p2l = 22, P = 1 / (1 + e^(22 / 16)) = 0.201813; the chord keeps 0.65
     m = MrptModel(max_freeness_update_certainty=0.8)
-    assert p_of(m, 10.0, 0.0, 20) == pytest.approx(sigmoid(-22 / 16))
-    assert sigmoid(-22 / 16) == pytest.approx(0.201813, abs=1e-6)
-    assert p_of(m, 19.3, 0.0, 20) == pytest.approx(P_OCC)  # the chord keeps 0.65
-    # no echo: the triangle only, with maxFreenessInvalidRanges (0 = as the occupancy certainty)
-    assert p_of(MRPT_DEFAULT, 10.0, 0.0, 20, free=True) == pytest.approx(P_FREE)
-    assert p_of(MRPT_DEFAULT, 19.3, 0.0, 20, free=True) == 0.5
-    m = MrptModel(max_freeness_invalid_ranges=0.8)
-    assert p_of(m, 10.0, 0.0, 20, free=True) == pytest.approx(sigmoid(-22 / 16))
-    assert p_of(m, 10.0, 0.0, 20) == pytest.approx(P_FREE)
-
-
-def test_mrpt_wide_cone_sums_triangle_and_chord():
-    # h = 70: cos = 0.342020, s = 10: triangle x <= 3.0782, chord [2.9202, 3.9202]
-    m = MrptModel(half_aperture=70.0)
-    assert p_of(m, 3.0, 0.0, 10) == pytest.approx(sigmoid((30 - 10) / 16))  # 0.777300
-    assert sigmoid(20 / 16) == pytest.approx(0.777300, abs=1e-6)
-
-
-def test_mrpt_not_monotone_in_alpha():
-    # the chord is straight: at r = s = 20 the axis cell lies beyond it (x = 20 > 19.8185,
-    # 0.5) while the cell at alpha = 15 lies on it (x = 19.3185): evidence grows off the axis
-    assert p_of(MRPT_DEFAULT, 20.0, 0.0, 20) == 0.5
-    assert p_of(MRPT_DEFAULT, 20.0, 15.0, 20) == pytest.approx(P_OCC)
+    assert mrpt_p(m, 0, 1, compiled) == pytest.approx(0.201813, abs=1e-6)
+    assert mrpt_p(m, 1, 0, compiled) == pytest.approx(P_OCC)
 
 
 # --- validation ----------------------------------------------------------------------------
@@ -227,7 +209,7 @@ def test_mrpt_not_monotone_in_alpha():
     (MrptModel, "max_occupancy_update_certainty", 0.4, "[0.5, 0.9370)"),
     (MrptModel, "max_occupancy_update_certainty", 0.94, "overflows"),
     (MrptModel, "max_freeness_update_certainty", 0.3, "[0.5, 1]"),
-    (MrptModel, "max_freeness_invalid_ranges", 1.1, "[0.5, 1]"),
+    (MrptModel, "centred_cone", 2.0, "0 (MRPT's cone) or 1"),
 ])
 def test_parameters_are_validated(cls, key, value, words):
     with pytest.raises(ParameterError) as info:
@@ -239,12 +221,12 @@ def test_mrpt_accepts_certainty_below_the_overflow():
     # p = 0.93: j = 118, p2l = 41, 3 x 41 = 123 fits the int8 cell
     m = MrptModel(max_occupancy_update_certainty=0.93)
     assert p2l(0.93) == 41
-    assert p_of(m, 19.3, 0.0, 20) == pytest.approx(sigmoid(123 / 16))
+    assert mrpt_p(m, 1, 0) == pytest.approx(sigmoid(123 / 16))
 
 
 def test_models_offer_what_maps_needs():
     for m, cone, region1, n in [(ELFES_DEFAULT, 15.0, 1.0, 5), (ROS_DEFAULT, 15.0, 5.0, 4),
-                                (MRPT_DEFAULT, 15.0, 0.5 / math.cos(math.radians(15)), 4)]:
+                                (MRPT_DEFAULT, 20.0, math.sqrt(2), 4), (MrptModel(centred_cone=1), 10.0, math.sqrt(2), 4)]:
         assert m.cone_deg == cone and m.region1_halfwidth == pytest.approx(region1)
         assert m.params().shape == (n,) and m.params().dtype == np.float64
 
@@ -256,9 +238,6 @@ MODELS = {
     "elfes_rmin": ElfesModel(half_beam=25.0, epsilon=2.0, r_min=1.5, empty_weight=0.7, occupied_weight=0.9),
     "ros": ROS_DEFAULT,
     "ros_fine": RosRangeModel(max_angle=20.0, phi_v=0.5, resolution=0.05, max_range=80.0),
-    "mrpt": MRPT_DEFAULT,
-    "mrpt_mixed": MrptModel(half_aperture=30.0, max_occupancy_update_certainty=0.75,
-                            max_freeness_update_certainty=0.9),
 }
 
 
@@ -268,7 +247,7 @@ def empty_and_band(m, r, s):
         return m.r_min <= r < s - m.epsilon, abs(r - s) <= m.epsilon
     if m.name == "ros":
         return r < s * (1 - m.resolution), s * (1 - m.resolution) <= r < s * (1 + m.resolution)
-    return None  # MRPT: regions in r cos(alpha), checked in its own test
+    raise AssertionError(f"no regions for {m.name}")
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))
@@ -284,33 +263,14 @@ def test_structural_properties(name, s):
             assert p_of(m, r, 180.0, s, free) == 0.5
             if r > reach or (free and r >= s):
                 assert all(v == 0.5 for v in values)
-            regions = empty_and_band(m, r, s)
-            if regions is not None:
-                empty, band = regions
-                if empty or free:
-                    assert all(v <= 0.5 for v in values)
-                elif band:
-                    assert all(v >= 0.5 for v in values)
-                # monotone non-increasing towards 0.5 in alpha
-                gaps = np.abs(np.array(values) - 0.5)
-                assert np.all(np.diff(gaps) <= 1e-15)
-
-
-@settings(max_examples=80, deadline=None)
-@given(s=st.floats(1.0, 60.0), r=st.floats(0.0, 70.0), alpha=st.floats(0.0, 30.0))
-def test_mrpt_regions_property(s, r, alpha):
-    m = MODELS["mrpt_mixed"]  # h = 30 <= 60: the triangle and the chord do not meet
-    v = p_of(m, r, alpha, s)
-    x = r * math.cos(math.radians(alpha))
-    h = math.radians(m.half_aperture)
-    if alpha > m.half_aperture:
-        assert v == 0.5
-    elif x <= (s - 1) * math.cos(h):
-        assert v < 0.5
-    elif abs(x - s * math.cos(h)) <= 0.5:
-        assert v > 0.5
-    else:
-        assert v == 0.5
+            empty, band = empty_and_band(m, r, s)
+            if empty or free:
+                assert all(v <= 0.5 for v in values)
+            elif band:
+                assert all(v >= 0.5 for v in values)
+            # monotone non-increasing towards 0.5 in alpha
+            gaps = np.abs(np.array(values) - 0.5)
+            assert np.all(np.diff(gaps) <= 1e-15)
 
 
 @pytest.mark.parametrize("name", sorted(MODELS))

@@ -282,3 +282,22 @@ def test_compiled_matches_plain_python(name):
                 for a in (0.0, m.cone_deg / 3, m.cone_deg):
                     assert p_of(m, r, a, s, free) == pytest.approx(p_of(m, r, a, s, free, compiled=False),
                                                                    rel=0, abs=1e-15)
+
+
+@pytest.mark.parametrize("name", ["proposed", "standard", "elfes", "ros", "mrpt"])
+def test_every_default_says_where_it_comes_from(name):
+    """A "default" row is read as the tool's or the authors' choice: each default names its source
+    (authors, the tool's own file, or ours), and the help line carries it."""
+    entry = registry.get(name)
+    for p in entry.parameter_specs:
+        if p.default is not None:
+            assert p.source.split(":")[0] in {"authors", "authors (the paper)", "ours", "MRPT", "navigation_layers"}, p
+            assert p.source in entry.help()
+
+
+def test_a_plugin_default_without_a_source_is_printed_so():
+    spec = registry.Parameter("x", 1.0, "", "x", "a toy's")
+    assert spec.source == ""
+    entry = registry.ModelEntry("toyhelp", type("T", (), {"name": "toyhelp"}), (spec,), (), lambda v: (1.0, 1.0),
+                                kernel_reading, kernel_cell)
+    assert entry.help().endswith("(defaults: x: source not stated)")

@@ -143,14 +143,19 @@ def kernel_cell(coefficients, k, r, alpha):
     return elfes_cell(r, alpha, coefficients, k)
 
 
+WEIGHTS = "ours: bounds P(s|O) to [0.02, 0.98], P1 and P4 of the paper's Figure 6"
+
 ENTRY = register(ModelEntry(
     name="elfes", cone_parameter="half_beam", cls=ElfesModel, title="Moravec and Elfes (1985)",
     parameter_specs=(
-        Parameter("half_beam", 15.0, "deg", "omega/2", "half the beam width"),
-        Parameter("epsilon", 1.0, "cells", "epsilon", "half-width of the occupied band"),
-        Parameter("r_min", 0.0, "cells", "R_min", "minimum range: nearer cells get no empty evidence"),
-        Parameter("empty_weight", 0.96, "", "w_E", "scale of the empty profile"),
-        Parameter("occupied_weight", 0.96, "", "w_O", "scale of the occupied profile"),
+        Parameter("half_beam", 15.0, "deg", "omega/2", "half the beam width",
+                  source="ours: a Polaroid beam of about 30 deg"),
+        Parameter("epsilon", 1.0, "cells", "epsilon", "half-width of the occupied band",
+                  source="ours: one cell, not traced to the authors"),
+        Parameter("r_min", 0.0, "cells", "R_min", "minimum range: nearer cells get no empty evidence",
+                  source="ours: none, not traced to the authors"),
+        Parameter("empty_weight", 0.96, "", "w_E", "scale of the empty profile", source=WEIGHTS),
+        Parameter("occupied_weight", 0.96, "", "w_O", "scale of the occupied profile", source=WEIGHTS),
     ),
     constraints=(
         constraint("0 < half_beam <= 180", "half_beam", lambda v: (v["half_beam"] > 0) & (v["half_beam"] <= 180)),

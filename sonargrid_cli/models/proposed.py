@@ -128,14 +128,17 @@ def kernel_cell(coefficients, k, r, alpha):
     return proposed_cell(r, alpha, coefficients, k)
 
 
+FIGURE_6 = "authors: the paper's Figure 6, right (its 'arbitrary' set)"  # the registry's source
+
 ENTRY = register(ModelEntry(
     name="proposed", cone_parameter="p5", cls=ParameterizedModel, title="the paper's parameterised model",
     parameter_specs=(
-        Parameter("p1", 0.02, "", "P1", "lowest probability in Region 2, on the axis at r = 0"),
-        Parameter("p2", 0.15, "", "P2", "margin between known and unknown around 0.5"),
-        Parameter("p3", 1.0, "cells", "P3", "half-width of Region 1"),
-        Parameter("p4", 0.98, "", "P4", "highest probability, at r = s on the axis"),
-        Parameter("p5", 15.0, "deg", "P5", "half-width of the cone"),
+        Parameter("p1", 0.02, "", "P1", "lowest probability in Region 2, on the axis at r = 0",
+                  source=FIGURE_6),
+        Parameter("p2", 0.15, "", "P2", "margin between known and unknown around 0.5", source=FIGURE_6),
+        Parameter("p3", 1.0, "cells", "P3", "half-width of Region 1", source=FIGURE_6),
+        Parameter("p4", 0.98, "", "P4", "highest probability, at r = s on the axis", source=FIGURE_6),
+        Parameter("p5", 15.0, "deg", "P5", "half-width of the cone", source=FIGURE_6),
     ),
     constraints=(
         constraint("0 < p1 < 0.5", "p1", lambda v: (v["p1"] > 0) & (v["p1"] < 0.5)),

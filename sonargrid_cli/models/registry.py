@@ -163,10 +163,10 @@ class ModelEntry:
         return tuple(sorted({Path(inspect.getsourcefile(getattr(f, "py_func", f))) for f in functions}))
 
     def help(self) -> str:
-        """One line for CLI help: ``name: p (default unit), ...``."""
+        """One line for CLI help: ``name: p (default unit), ... (defaults: where they come from)``."""
         parts = [f"{p.name} ({'from the log' if p.default is None else f'{p.default:g}'}"
                  f"{' ' + p.unit if p.unit else ''})" for p in self.parameter_specs]
-        return f"{self.name}: {', '.join(parts)}"
+        return f"{self.name}: {', '.join(parts)} (defaults: {self.sources()})"
 
     def sources(self) -> str:
         """Where the defaults come from, one clause per source: ``half_aperture, ...: MRPT: ...; ...: ours``."""

@@ -141,8 +141,10 @@ def kernel_cell(coefficients, k, r, alpha):
 ENTRY = register(ModelEntry(
     name="ros", cone_parameter="max_angle", cls=RosRangeModel, title="ROS range_sensor_layer",
     parameter_specs=(
-        Parameter("max_angle", 15.0, "deg", "max_angle", "half the field of view"),
-        Parameter("phi_v", 1.2, "m", "phi", "distance at which the tanh range term is 1/2"),
+        Parameter("max_angle", 15.0, "deg", "max_angle", "half the field of view",
+                  source="ours: ROS takes field_of_view / 2 from each Range message"),
+        Parameter("phi_v", 1.2, "m", "phi", "distance at which the tanh range term is 1/2",
+                  source="navigation_layers: cfg/RangeSensorLayer.cfg, phi = 1.2"),
         Parameter("resolution", None, "m/cell", "d", "metres per cell (the band fraction)",
                   from_log="resolution"),
         Parameter("max_range", None, "cells", "R", "largest reading (bounds the band)", from_log="max_range"),

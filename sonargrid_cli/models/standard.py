@@ -115,12 +115,14 @@ def kernel_cell(coefficients, k, r, alpha):
     return standard_cell(r, alpha, coefficients, k)
 
 
+FIGURE_6_LEFT = "authors (the paper): Figure 6, left: Beta 15, Tolerance 1.0, Max_occupied 0.98"  # the registry's source
+
 ENTRY = register(ModelEntry(
     name="standard", cone_parameter="beta", cls=StandardModel, title="Murphy's standard model",
     parameter_specs=(
-        Parameter("beta", 15.0, "deg", "beta", "half-width of the cone"),
-        Parameter("tolerance", 1.0, "cells", "tolerance", "half-width of Region 1"),
-        Parameter("max_occupied", 0.98, "", "Max_occupied", "scale of Region 1"),
+        Parameter("beta", 15.0, "deg", "beta", "half-width of the cone", source=FIGURE_6_LEFT),
+        Parameter("tolerance", 1.0, "cells", "tolerance", "half-width of Region 1", source=FIGURE_6_LEFT),
+        Parameter("max_occupied", 0.98, "", "Max_occupied", "scale of Region 1", source=FIGURE_6_LEFT),
         Parameter("max_range", None, "cells", "R", "R of eqs. 1 and 4", from_log="max_range"),
     ),
     constraints=(

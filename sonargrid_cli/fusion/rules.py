@@ -11,7 +11,9 @@ the rule (as Cartographer's range-data inserters; conventions.md section 6).
 - ``bayes``: summed log-odds (the paper's; ``bayes.build_map``), the default;
 - ``dempster-shafer``: masses m(O), m(E), m(U), Dempster's rule, pignistic readout;
 - ``himm``: certainty values 0..15 on the acoustic axis (its own sensor model: the
-  chosen model only sets how wide a table is built), option ``gro``.
+  chosen model only sets how wide a table is built), option ``gro``;
+- ``ros-layer``: ROS' ``range_sensor_layer`` update for the ``ros`` model (the echo cell
+  set to 233, byte costs, the 1.2 x range box), option ``clear_on_max_reading``.
 """
 
 from __future__ import annotations
@@ -139,6 +141,12 @@ def _himm(table, model, parts, moments, gro):
     return build_himm_map(table, parts=parts, gro=gro)
 
 
+def _ros_layer(table, model, parts, moments, clear_on_max_reading):
+    from .ros_layer import build_layer_map
+
+    return build_layer_map(table, model, parts=parts, clear_on_max_reading=clear_on_max_reading)
+
+
 RULES: dict[str, FusionRule] = {}
 
 
@@ -182,3 +190,5 @@ DEMPSTER_SHAFER = register(FusionRule(
                                            "(a count; float so rows of other rules hold NaN)")}))
 HIMM = register(FusionRule("himm", "HIMM (certainty values / 15)", _himm, options={"gro": False},
                            extent=(15.0, 0.5 ** 0.5), uses_model=False))
+ROS_LAYER = register(FusionRule("ros-layer", "ROS range_sensor_layer (byte costs)", _ros_layer,
+                                options={"clear_on_max_reading": False}))

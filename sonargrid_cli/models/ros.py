@@ -14,13 +14,17 @@ cell centre (both metres), theta its angle to the axis:
     otherwise 0.5.
 
 ``update_cell`` feeds this value to Bayes as P(s|O) (``prob_occ = sensor * prior``), so
-it is our value unchanged. The zone edges are fractions of the range, so they read the
-same in cells; only the tanh term needs metres, hence ``resolution``. A max-range
-reading under ``clear_on_max_reading`` gets sensor = 0 in every updated cell: with
-``free`` this model gives 0 in the cone up to s. Not modelled, being no part of the
-value: the layer's direct ``setCost(233)`` of the echo cell, its costs quantised to
-bytes between updates, and ``inflate_cone`` (which cells of the triangle are visited:
-cells outside max_angle get gamma = 0, hence 0.5, either way).
+it is our value unchanged, fused here by summed log-odds (rule ``bayes``) or Dempster's
+rule. The zone edges are fractions of the range, so they read the same in cells; only the
+tanh term needs metres, hence ``resolution``. A no-echo reading (kept by
+``max_range_policy: free``) gives 0 in the cone up to s: the sensor = 0 of the layer's
+``clear_on_max_reading``, but over the cone only (ours), where the layer clears the whole
+bounding box out to 1.2 x range and, by default (clear_on_max_reading false), inserts a
+max-range reading as an echo instead. What the layer does around the value (the echo
+cell set to cost 233 on every reading, costs stored as bytes so that 0 and 254 stick,
+that box, and its max-range behaviour) is the fusion rule ``ros-layer``
+(``fusion/ros_layer.py``). ``max_angle`` is ours: ROS takes half of each message's
+``field_of_view``.
 """
 
 from __future__ import annotations

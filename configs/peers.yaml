@@ -2,9 +2,14 @@
 #
 #   sonargrid sweep configs/peers.yaml && sonargrid report runs/peers
 #
-# Each model's grid holds its authors' defaults (proposed: the paper's Figure 6 set;
-# standard: beta 15, tolerance 1, Max_occupied 0.98; elfes: half_beam 15, epsilon 1,
-# weights 0.96; ros: max_angle 15, phi 1.2; mrpt: half_aperture 15, certainty 0.65).
+# Each model's grid holds its default parameters (`sonargrid map --help` says where each
+# comes from): proposed: the paper's Figure 6 set; standard: the paper's Figure 6 (beta 15,
+# tolerance 1, Max_occupied 0.98); elfes: half_beam 15, epsilon 1, weights 0.96 (ours);
+# ros: max_angle 15 (ours: ROS reads it from each message), phi 1.2 (RangeSensorLayer.cfg);
+# mrpt: half_aperture 10 (MRPT's 20 deg aperture), certainty 0.65 (TInsertionOptions),
+# its cone as MRPT aims it (centred_cone 0) and centred (1, our correction).
+# ros-layer is ROS' own update of the layer (233 mark, byte costs, 1.2 x range box); under
+# max_range_policy drop it never sees a max-range reading, so clear_on_max_reading is moot.
 # HIMM has its own sensor model (the acoustic axis, +3/-1): its map does not depend on
 # the model named, so it is run once, with and without the growth-rate operator.
 name: peers
@@ -47,6 +52,12 @@ runs:
     parameters:
         half_aperture: [8, 10, 12.5, 15]
         max_occupancy_update_certainty: [0.55, 0.65, 0.8]
+        centred_cone: [0, 1]
+  - model: ros
+    fusion: ros-layer
+    parameters:
+        max_angle: [8, 10, 12.5, 15]
+        phi_v: [0.6, 1.2, 2.4]
   - model: proposed
     fusion: dempster-shafer
     parameters:
@@ -78,6 +89,7 @@ runs:
     parameters:
         half_aperture: [8, 10, 12.5, 15]
         max_occupancy_update_certainty: [0.55, 0.65, 0.8]
+        centred_cone: [0, 1]
   - model: proposed
     fusion: himm
   - model: proposed

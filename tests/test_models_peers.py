@@ -226,7 +226,7 @@ def test_mrpt_accepts_certainty_below_the_overflow():
 
 def test_models_offer_what_maps_needs():
     for m, cone, region1, n in [(ELFES_DEFAULT, 15.0, 1.0, 5), (ROS_DEFAULT, 15.0, 5.0, 4),
-                                (MRPT_DEFAULT, 20.0, math.sqrt(2), 4), (MrptModel(centred_cone=1), 10.0, math.sqrt(2), 4)]:
+                                (MRPT_DEFAULT, 10.0, math.sqrt(2), 4), (MrptModel(centred_cone=1), 10.0, math.sqrt(2), 4)]:
         assert m.cone_deg == cone and m.region1_halfwidth == pytest.approx(region1)
         assert m.params().shape == (n,) and m.params().dtype == np.float64
 

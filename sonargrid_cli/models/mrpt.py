@@ -130,8 +130,9 @@ class MrptModel:
 
     @property
     def cone_deg(self) -> float:
-        """The angle off the axis the cone reaches: the whole aperture, as MRPT aims it, or half, centred."""
-        return self.half_aperture * (1.0 if self.centred_cone else 2.0)
+        """The cone's half-width, wherever MRPT aims it: what a sweep's observable truth takes as the
+        beam (the off-centre aim is MRPT's, not the sonar's). The raster needs no table rows."""
+        return self.half_aperture
 
     @property
     def region1_halfwidth(self) -> float:
@@ -180,8 +181,7 @@ ENTRY = register(ModelEntry(
         constraint("centred_cone is 0 or 1", "centred_cone",
                    lambda v: (v["centred_cone"] == 0) | (v["centred_cone"] == 1)),
     ),
-    extent=lambda v: (np.where(v["centred_cone"] == 1, 1.0, 2.0) * v["half_aperture"],
-                      np.full(np.shape(v["half_aperture"]), math.sqrt(2.0))),
+    extent=lambda v: (v["half_aperture"], np.full(np.shape(v["half_aperture"]), math.sqrt(2.0))),
     reading=kernel_reading, cell=kernel_cell, n_coefficients=2,
     raster=raster, raster_key=lambda m: (m.half_aperture, m.centred_cone),
 ))

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import GeometryTable, Grid
+from ..models.evaluate import model_rows
 from . import walk
 from .bayes_kernels import bayes_update, bayes_update_many, fold_odds, read_out_many
 
@@ -105,15 +106,15 @@ def build_map(table: GeometryTable, model, parts: int = 1, moments: bool = True)
     """
     if parts < 1:
         raise ValueError(f"parts must be >= 1 (got {parts})")
-    table.check_serves(model.cone_deg, model.region1_halfwidth)
+    walked, cone, halfwidth = model_rows(table, model)
     n = table.grid.n_cells
     odds, logodds = np.ones((parts, n)), np.zeros((parts, n))
     count = np.zeros(n, dtype=np.int64)
     total = np.zeros(n)
     total_sq = np.zeros(n)
     walk.specialise(walk.walk_one, model, bayes_update)(
-        model.params(), float(model.cone_deg), float(model.region1_halfwidth), table.offsets, table.cell,
-        table.r, table.alpha, table.s, table.free, table.cycle, parts, (odds, logodds, moments, count, total, total_sq))
+        model.params(), cone, halfwidth, walked.offsets, walked.cell, walked.r, walked.alpha, walked.s,
+        walked.free, walked.cycle, parts, (odds, logodds, moments, count, total, total_sq))
     fold_odds(odds, logodds)
     return EvidenceMap(table.grid, logodds, count, total, total_sq)
 
@@ -174,12 +175,12 @@ def build_maps(table: GeometryTable, models, parts: int = 1, moments: bool = Tru
     n, k = table.grid.n_cells, len(models)
     out = EvidenceMaps(table.grid, np.empty((k, parts, n)), np.zeros((k, n), dtype=np.int64),
                        np.zeros((k, n)), np.zeros((k, n)))
-    for params, cone, halfwidth, members in passes:
+    for params, cone, halfwidth, members, walked in passes:
         sets = len(members) * n
         kept = sets if moments else 0
         state = (np.ones(parts * sets), np.zeros(parts * sets), parts, n, moments,
                  np.zeros(kept, dtype=np.int32), np.zeros(kept), np.zeros(kept))
-        kernel(params, cone, halfwidth, table.offsets, table.cell, table.r, table.alpha, table.s,
-               table.free, table.cycle, parts, state)
+        kernel(params, cone, halfwidth, walked.offsets, walked.cell, walked.r, walked.alpha, walked.s,
+               walked.free, walked.cycle, parts, state)
         read_out_many(state, members, out.part_logodds, out.count, out.total, out.total_sq)
     return out

@@ -27,13 +27,16 @@ def study(config, out, jobs, new, quiet):
     For each world (with its drive) and seed: two simulated runs, the study's sweep
     over them, and each ground-free measure's Spearman with the observable map score
     and its pick's true rank. Then one table across all cases: median and worst.
-    Writes OUT/verdict.md, verdict.json, cases.csv, measures.csv and picks.png.
-    Interrupted, the same command resumes.
+    Writes OUT/verdict.md, verdict.json, cases.csv, measures.csv and picks.png;
+    with a sweep of several model x fusion runs (configs/study-peers.yaml) also the
+    peers' comparison, OUT/peers.md, peers.csv and peers.png. Interrupted, the same
+    command resumes.
 
     \b
     Examples:
       sonargrid study                      # 5 worlds x 3 seeds, the paper's sweep in each
       sonargrid study configs/study.yaml --out runs/study --jobs 2
+      sonargrid study configs/study-peers.yaml   # every model x fusion rule in every world
     """
     from ..study import load_study, run_study
     from ..study.write import write_study
@@ -47,6 +50,9 @@ def study(config, out, jobs, new, quiet):
     if outcome.interrupted:
         click.echo("interrupted: run the same command again to finish the study", err=True)
         raise SystemExit(EXIT_INTERRUPTED)
-    paths = write_study(outcome.out_dir, outcome.table, outcome.rows, outcome.task_table, outcome.task_rows)
+    paths = write_study(outcome.out_dir, outcome.table, outcome.rows, outcome.task_table, outcome.task_rows,
+                        outcome.peer_rows)
     click.echo(f"{outcome.cases} cases in {outcome.wall_s:.0f} s; verdict in {paths['markdown']}")
     click.echo(paths["markdown"].read_text().splitlines()[0])
+    if "peers" in paths:
+        click.echo(f"peers' comparison in {paths['peers']}")

@@ -23,6 +23,7 @@ from ..formats.drive import load_drive
 from ..sim.experiment import simulate_run, true_map
 from ..formats.world import load_world, world_from_dict
 from ..yamlfile import YamlDocument, load_yaml, read_yaml_file
+from . import peers
 from .config import StudyCase, StudyConfig
 from .verdict import across, across_task, case_rows, task_rows
 
@@ -42,6 +43,8 @@ class StudyOutcome:
     interrupted: bool
     task_rows: pd.DataFrame = field(default_factory=pd.DataFrame)  # per case, task truth and judged column
     task_table: pd.DataFrame = field(default_factory=pd.DataFrame)  # the same across cases (empty: no task columns)
+    # a sweep of several model x fusion runs: per case, combination, truth and selector (study.peers)
+    peer_rows: pd.DataFrame = field(default_factory=pd.DataFrame)
 
 
 def _digest(config: StudyConfig) -> str:
@@ -199,6 +202,8 @@ def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int 
     cases = config.cases()
     rows: list[dict] = []
     task: list[dict] = []
+    peer: list[dict] = []
+    chosen = None  # the peers' selectors, fixed by the first case's columns
     interrupted = False
     simulation_s = simulate_cases(cases, out_dir, robot, jobs or config.jobs or os.cpu_count() or 1, echo,
                                   config.materials)
@@ -224,7 +229,10 @@ def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int 
         frame = pd.read_parquet(case_dir / "sweep" / "results.parquet")
         rows.extend(case_rows(frame, case.label))
         task.extend(task_rows(frame, case.label))
+        if sweep.several:
+            chosen = chosen or peers.selectors(frame.columns)
+            peer.extend(peers.case_rows(frame, case.label, chosen))
     rows_frame = pd.DataFrame(rows)
     table = across(rows) if rows else pd.DataFrame()
     return StudyOutcome(out_dir, len(cases), rows_frame, table, time.perf_counter() - started, interrupted,
-                        pd.DataFrame(task), across_task(task))
+                        pd.DataFrame(task), across_task(task), pd.DataFrame(peer))

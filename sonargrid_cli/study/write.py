@@ -6,11 +6,16 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
+from . import peers
 from .verdict import TASK_TRUTHS, TOP_FRACTION
 
 TASK_LABELS = {t.key: t.label for t in TASK_TRUTHS}
+TRUTH_LABELS = {t.key: t.label for t in peers.TRUTHS}
+#: How each truth's values print (the rest: three decimals).
+VALUE_FORMATS = {"map_score": ".0f", "loc_rms_mm": ".0f"}
 
 
 def _num(v, fmt: str) -> str:
@@ -115,11 +120,150 @@ def task_markdown(table: pd.DataFrame, top: float = TOP_FRACTION) -> str:
     return "\n".join(lines)
 
 
+def _test(wins, losses, p) -> str:
+    return f"{wins}-{losses}, p {p:.2g}" if p < 0.01 else f"{wins}-{losses}, p {p:.2f}"
+
+
+def _group(r) -> str:
+    """A combination's place against the leader: leader, tie, behind or ahead, with the sign test."""
+    if r.group == "leader":
+        return "**leader**"
+    return f"{r.group} ({_test(r.wins_vs_leader, r.losses_vs_leader, r.p_vs_leader)})"
+
+
+def _claim_cell(r) -> str:
+    return f"{'**' + r.claim + '**' if r.claim != 'tie' else 'tie'} ({_test(r.wins, r.losses, r.p)})"
+
+
+def peers_markdown(table: pd.DataFrame, claims: pd.DataFrame, rows: pd.DataFrame) -> str:
+    """The peers' cross-case comparison as markdown: how it was judged, where the paper's claim
+    stands, the leaders and their ties per truth, then per truth every combination's best map and
+    picks (median and worst over the cases, mean rank, group against the leader)."""
+    n_cases = rows["case"].nunique()
+    selectors = list(dict.fromkeys(table["selector"]))
+    kinds = dict(zip(table["selector"], table["selector_kind"]))
+    names = {s: ("best map" if s == peers.BEST else f"pick of {s}") for s in selectors}
+    rec = [s for s in selectors if kinds[s] == "recommended"]
+    paper = [s for s in selectors if kinds[s] == "paper"]
+    lines = [
+        f"{n_cases} cases (every world and seed of the study). Per model x fusion rule (a combination) and per "
+        "truth: its **best map** by that truth (what a user with a ground map gets: the combination's ceiling) "
+        "and the map a ground-free measure **picks** among the combination's maps (what a user without one "
+        "gets): " + (f"the project's recommended measure (`{rec[0]}`, `report/recommendation.py`), " if rec else "")
+        + "the paper's measures (" + ", ".join(f"`{s}`" for s in paper) + "). A measure a fusion rule does not "
+        "compute (VSDNS under Dempster-Shafer and HIMM) picks nothing there.",
+        "",
+        f"How the combinations are compared (fixed before the results were seen, `sonargrid_cli/study/peers.py`): "
+        f"a paired two-sided exact sign test over the cases (each case where both have a value is a win for the "
+        f"better, equal values left out); a difference is named only at p < {peers.ALPHA}, else it is a **tie**. "
+        f"Order: the mean rank among the combinations per case (1 = best); the leader has the lowest, and every "
+        f"combination the sign test cannot separate from it is tied with it. Cells read `wins-losses` of the row "
+        f"against the leader. Caveats: the seeds of a world share the world, so the cases are not independent "
+        f"draws, and every pair is tested at {peers.ALPHA} without a correction for the number of tests.",
+        ""]
+    if not claims.empty:
+        lines += ["### The paper's claim: proposed beats standard", "",
+                  "Per fusion rule with both models, the sign test of proposed against standard (wins are "
+                  "proposed's): **holds** (proposed better), **reversed** (standard better) or tie.", "",
+                  "| truth | fusion | " + " | ".join(names[s] for s in selectors) + " |",
+                  "|---|---|" + "---|" * len(selectors)]
+        for (truth, fusion), g in claims.groupby(["truth", "fusion"], sort=False):
+            cells = {r.selector: _claim_cell(r) for r in g.itertuples()}
+            lines.append(f"| {TRUTH_LABELS.get(truth, truth)} | {fusion} | "
+                         + " | ".join(cells.get(s, "n/a") for s in selectors) + " |")
+        best = claims[claims["selector"] == peers.BEST]
+        counts = best["claim"].value_counts()
+        lines += ["", f"At their best maps the claim holds in {counts.get('holds', 0)} of {len(best)} truth x rule "
+                  f"comparisons, is reversed in {counts.get('reversed', 0)} and is a tie in {counts.get('tie', 0)}."]
+        for s in rec:
+            picked = claims[claims["selector"] == s]
+            counts = picked["claim"].value_counts()
+            lines.append(f"At the recommended measure's picks: holds in {counts.get('holds', 0)} of {len(picked)}, "
+                         f"reversed in {counts.get('reversed', 0)}, tie in {counts.get('tie', 0)}.")
+        lines.append("")
+    lines += ["### The leaders and their ties", "",
+              "| truth | " + " | ".join(f"{names[s]}: leader | tied with it" for s in selectors) + " |",
+              "|---|" + "---|---|" * len(selectors)]
+    for truth, g in table.groupby("truth", sort=False):
+        cells = []
+        for s in selectors:
+            sel = g[g["selector"] == s]
+            if sel.empty:
+                cells += ["n/a", ""]
+                continue
+            cells += [sel["leader"].iloc[0], ", ".join(sel.loc[sel["group"] == "tie", "combination"]) or "none"]
+        lines.append(f"| {TRUTH_LABELS.get(truth, truth)} | " + " | ".join(cells) + " |")
+    lines.append("")
+    for truth, g in table.groupby("truth", sort=False):
+        t = next(t for t in peers.TRUTHS if t.key == truth)
+        fmt = VALUE_FORMATS.get(truth, ".3f")
+        lines += [f"### {t.label} (`{truth}`, {'higher' if t.higher_is_better else 'lower'} is better)", "",
+                  "| combination | " + " | ".join(f"{names[s]}: median / worst | rank | against the leader"
+                                                 for s in selectors) + " |",
+                  "|---|" + "---|---|---|" * len(selectors)]
+        by = {s: g[g["selector"] == s].set_index("combination") for s in selectors}
+        order = by[peers.BEST].sort_values("mean_rank").index if peers.BEST in by else g["combination"].unique()
+        for c in order:
+            cells = []
+            for s in selectors:
+                if c not in by[s].index:
+                    cells += ["n/a", "", ""]
+                    continue
+                r = by[s].loc[c]
+                cells += [f"{_num(r['median'], fmt)} / {_num(r['worst'], fmt)}", f"{r['mean_rank']:.1f}",
+                          _group(r)]
+            lines.append(f"| {c} | " + " | ".join(cells) + " |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def peers_figure(table: pd.DataFrame, path: Path) -> Path:
+    """Per truth, each combination's mean rank among the combinations over the cases: its best map
+    (circle) and each ground-free pick (other markers); filled where the row is the leader or tied
+    with it."""
+    import matplotlib.pyplot as plt
+
+    from ..render.maps import save_figure
+
+    truths = list(dict.fromkeys(table["truth"]))
+    selectors = list(dict.fromkeys(table["selector"]))
+    combos = list(dict.fromkeys(table["combination"]))
+    ncols = min(4, len(truths))
+    nrows = math.ceil(len(truths) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 0.28 * len(combos) * nrows + 1.2 * nrows),
+                             dpi=110, squeeze=False, sharey=True)
+    markers = "oD^vsP*X"
+    for ax, truth in zip(axes.flat, truths):
+        g = table[table["truth"] == truth]
+        for k, s in enumerate(selectors):
+            sel = g[g["selector"] == s].set_index("combination")
+            ys = [combos.index(c) for c in sel.index]
+            lead = sel["group"].isin(["leader", "tie"]).to_numpy()
+            colour = f"C{k}"
+            ax.scatter(sel["mean_rank"][lead], np.asarray(ys)[lead], marker=markers[k % len(markers)], color=colour,
+                       label=("best map" if s == peers.BEST else f"pick: {s}"), s=28)
+            ax.scatter(sel["mean_rank"][~lead], np.asarray(ys)[~lead], marker=markers[k % len(markers)],
+                       facecolors="none", edgecolors=colour, s=28)
+        ax.set_title(TRUTH_LABELS.get(truth, truth), fontsize=9)
+        ax.set_yticks(range(len(combos)), combos, fontsize=7)
+        ax.set_xlabel("mean rank (1 = best)", fontsize=8)
+        ax.grid(axis="x", lw=0.3)
+    for ax in list(axes.flat)[len(truths):]:
+        ax.axis("off")
+    axes.flat[0].invert_yaxis()  # the first combination on top (the y axis is shared)
+    axes.flat[0].legend(fontsize=6, loc="lower right")
+    fig.suptitle("Peers across the cases: filled = the leader or tied with it (sign test, p >= 0.05)", fontsize=9)
+    return save_figure(fig, path)
+
+
 def write_study(out_dir: Path, table: pd.DataFrame, rows: pd.DataFrame, task_table: pd.DataFrame | None = None,
-                task_rows: pd.DataFrame | None = None) -> dict[str, Path]:
+                task_rows: pd.DataFrame | None = None, peer_rows: pd.DataFrame | None = None) -> dict[str, Path]:
     """Write ``verdict.md``, ``verdict.json``, ``cases.csv``, ``measures.csv`` and ``picks.png``; with
     task truth columns in the results, ``task.csv`` and ``task_cases.csv`` too, and the verdict
-    against the task truth first in ``verdict.md``."""
+    against the task truth first in ``verdict.md``; with a sweep of several model x fusion runs
+    (``peer_rows``), the peers' comparison: ``peers.md``, ``peers.csv`` (per truth, selector and
+    combination), ``peers_pairs.csv`` (every pair's sign test), ``peers_claim.csv``,
+    ``peers_cases.csv`` (per case) and ``peers.png``."""
     paths = {"markdown": out_dir / "verdict.md", "json": out_dir / "verdict.json",
              "cases": out_dir / "cases.csv", "measures": out_dir / "measures.csv", "figure": out_dir / "picks.png"}
     has_task = task_table is not None and len(task_table) > 0
@@ -139,4 +283,16 @@ def write_study(out_dir: Path, table: pd.DataFrame, rows: pd.DataFrame, task_tab
         task_table.to_csv(paths["task"], index=False)
         task_rows.to_csv(paths["task_cases"], index=False)
     pick_figure(table, rows, paths["figure"])
+    if peer_rows is not None and len(peer_rows):
+        peer_table, pairs = peers.across(peer_rows)
+        claims = peers.claim(pairs)
+        paths.update(peers=out_dir / "peers.md", peers_table=out_dir / "peers.csv",
+                     peers_pairs=out_dir / "peers_pairs.csv", peers_claim=out_dir / "peers_claim.csv",
+                     peers_cases=out_dir / "peers_cases.csv", peers_figure=out_dir / "peers.png")
+        paths["peers"].write_text(peers_markdown(peer_table, claims, peer_rows))
+        peer_table.to_csv(paths["peers_table"], index=False)
+        pairs.to_csv(paths["peers_pairs"], index=False)
+        claims.to_csv(paths["peers_claim"], index=False)
+        peer_rows.to_csv(paths["peers_cases"], index=False)
+        peers_figure(peer_table, paths["peers_figure"])
     return paths

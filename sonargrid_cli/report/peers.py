@@ -1,10 +1,14 @@
-"""The peers' comparison: every model under every fusion rule, scored against the true map.
+"""The peers' comparison in one run: every model under every fusion rule, scored against the truth.
 
 For each model x rule of a sweep with several: its best map's observable truth score
 (``map_score``), the score at its authors' default parameters, the ground-free
 measures' picks with their true rank, a figure of the best maps side by side, and the
 verdict computed from those numbers (which model and rule win, by how much, and where
-the paper's claim, proposed beats standard, stands).
+the paper's claim, proposed beats standard, stands); where the results hold the task truth
+and the other static scores, each combination's best map and picks by every one of them
+(``study.peers.case_rows``, the rows the cross-world study compares). One run is one world
+and one seed: it has no spread over seeds to hold a difference against, so it names no tie
+and makes no claim; ``sonargrid study configs/study-peers.yaml`` does (``docs/peers/``).
 """
 
 from __future__ import annotations
@@ -14,20 +18,13 @@ import math
 import pandas as pd
 
 from ..models import MODELS
+from ..study.peers import BEST, TRUTHS, case_rows, combinations, selectors
 from .document import Figure, Section, Table, Text
 
-#: Ground-free measures and the direction each prefers (as the report's truth section reads them).
-PICKS = (("vsdns", "min"), ("noise_mean", "min"), ("agreement", "max"), ("half_agreement", "max"),
-         ("ds_mean_conflict", "min"))
+#: How each truth's values print in the tables (the rest: three significant decimals).
+VALUE_FORMATS = {"map_score": ".1f", "loc_rms_mm": ".0f"}
 
-
-def combinations(results: pd.DataFrame) -> list[tuple[str, str]]:
-    """The (model, fusion) pairs of the results, in order of appearance (HIMM once: it ignores the model)."""
-    if "model" not in results or "fusion" not in results:
-        return []
-    ok = results[results["error"].isna()] if "error" in results else results
-    pairs = list(dict.fromkeys(zip(ok["model"], ok["fusion"])))
-    return pairs
+__all__ = ["combinations", "compare", "truth_tables", "verdict", "peers_section"]
 
 
 def _params(row: pd.Series, model: str) -> dict:
@@ -40,7 +37,9 @@ def _is_default(row: pd.Series, model: str) -> bool:
 
 
 def compare(results: pd.DataFrame) -> list[dict]:
-    """One entry per model x rule: best and default scores, and each measure's pick with its true rank."""
+    """One entry per model x rule: best and default scores, and each ground-free measure's pick (the
+    recommended measure's and the paper's, ``study.peers.selectors``) with its true rank."""
+    measures = [s.measure for s in selectors(results.columns) if s.measure is not None]
     out = []
     for model, fusion in combinations(results):
         rows = results[(results["model"] == model) & (results["fusion"] == fusion) & results["error"].isna()]
@@ -52,19 +51,46 @@ def compare(results: pd.DataFrame) -> list[dict]:
         best = ranked.iloc[0]
         default = rows[[_is_default(r, model) for _, r in rows.iterrows()]]
         picks = {}
-        for name, way in PICKS:
-            if name not in rows or rows[name].isna().all():
+        for m in measures:
+            values = pd.Series(m.values(rows), index=rows.index)
+            if values.isna().all():
                 continue
-            values = rows[name]
-            pick = rows.loc[values.idxmin() if way == "min" else values.idxmax()]
-            picks[name] = {"point": int(pick["point"]), "rank": rank[int(pick["point"])],
-                           "map_score": float(pick["map_score"])}
+            pick = rows.loc[values.idxmax() if m.higher_is_better else values.idxmin()]  # first of equals
+            picks[m.key] = {"point": int(pick["point"]), "rank": rank[int(pick["point"])],
+                            "map_score": float(pick["map_score"])}
         out.append({"model": model, "fusion": fusion, "points": len(rows),
                     "best_point": int(best["point"]), "best_score": float(best["map_score"]),
                     "best_params": _params(best, model),
                     "default_score": float(default["map_score"].iloc[0]) if len(default) else math.nan,
                     "picks": picks})
     return out
+
+
+def truth_tables(results: pd.DataFrame) -> list[Table]:
+    """Per selector (each combination's best map by the truth itself, then each ground-free pick),
+    a table of combinations x truths: the chosen map's value, a pick's rank among the combination's
+    maps beside it. Only the truths the results hold, and none when the map score is all they hold."""
+    chosen = selectors(results.columns)
+    rows = pd.DataFrame(case_rows(results, "run", chosen))
+    if rows.empty or set(rows["truth"]) == {"map_score"}:
+        return []
+    truths = [t for t in TRUTHS if t.key in set(rows["truth"])]
+    tables = []
+    for s in chosen:
+        g = rows[rows["selector"] == s.key]
+        if g.empty:
+            continue
+        cells = {(r.combination, r.truth): (format(r.value, VALUE_FORMATS.get(r.truth, ".3f"))
+                                            + ("" if s.key == BEST or r.rank_in_combination != r.rank_in_combination
+                                               else f" (#{int(r.rank_in_combination)})"))
+                 for r in g.itertuples()}
+        combos = list(dict.fromkeys(rows["combination"]))
+        caption = ("Each combination's best map by each truth (lower is better for the localisation columns)"
+                   if s.key == BEST else f"The map the {s.kind} measure {s.key} picks in each combination, "
+                   "by each truth (its rank among the combination's maps)")
+        tables.append(Table(caption, ("combination", *[t.key for t in truths]),
+                            tuple((c, *[cells.get((c, t.key), "") for t in truths]) for c in combos)))
+    return tables
 
 
 def verdict(entries: list[dict]) -> str:
@@ -85,7 +111,9 @@ def verdict(entries: list[dict]) -> str:
                      f"({p['best_score']:.0f} against {s['best_score']:.0f} at their best; "
                      f"{p['default_score']:.0f} against {s['default_score']:.0f} at their defaults) and ranks "
                      f"{place} of {len(by)} models. ")
-    return text.strip()
+    return (text + "This is one run (one world, one seed): no difference here is held against the spread over "
+            "seeds, so none is a claim; the cross-world study (`sonargrid study configs/study-peers.yaml`, "
+            "docs/peers/) names the ties.").strip()
 
 
 def peers_section(run, source, figure_path) -> Section | None:
@@ -100,13 +128,15 @@ def peers_section(run, source, figure_path) -> Section | None:
                "default parameters, and each ground-free measure's pick with its true rank among that "
                "combination's maps (1 = the best). HIMM uses its own sensor model (the acoustic axis), so "
                "its rows do not depend on the model named."))
-    measures = [name for name, _ in PICKS if any(name in e["picks"] for e in entries)]
+    measures = list(dict.fromkeys(m for e in entries for m in e["picks"]))
     rows = tuple((e["model"], e["fusion"], e["points"], f"{e['best_score']:.1f}",
                   "" if math.isnan(e["default_score"]) else f"{e['default_score']:.1f}",
                   *[(f"{e['picks'][m]['map_score']:.1f} (#{e['picks'][m]['rank']})" if m in e["picks"] else "")
                     for m in measures]) for e in entries)
     s.add(Table("Best and default observable map score per model and rule; picks as score (true rank)",
                 ("model", "fusion", "maps", "best", "default", *measures), rows))
+    for table in truth_tables(run.results):
+        s.add(table)
     s.add(Text(verdict(entries), "verdict"))
     panels = [(f"{e['model']} / {e['fusion']}: {e['best_score']:.0f}",
                source.for_params(e["best_params"], e["model"], e["fusion"])) for e in entries]

@@ -131,6 +131,16 @@ def _group(r) -> str:
     return f"{r.group} ({_test(r.wins_vs_leader, r.losses_vs_leader, r.p_vs_leader)})"
 
 
+def _ties(sel: pd.DataFrame) -> str:
+    """The combinations tied with the leader, or, when they are most of them, those that are not."""
+    tied = list(sel.loc[sel["group"] == "tie", "combination"])
+    apart = list(sel.loc[~sel["group"].isin(["tie", "leader"]), "combination"])
+    if len(tied) <= len(apart):
+        return ", ".join(tied) or "none"
+    return "all but " + ", ".join(f"{c} ({g})" for c, g in zip(apart, sel.loc[~sel["group"].isin(["tie", "leader"]),
+                                                                            "group"])) if apart else "all the others"
+
+
 def _claim_cell(r) -> str:
     return f"{'**' + r.claim + '**' if r.claim != 'tie' else 'tie'} ({_test(r.wins, r.losses, r.p)})"
 
@@ -181,37 +191,49 @@ def peers_markdown(table: pd.DataFrame, claims: pd.DataFrame, rows: pd.DataFrame
             lines.append(f"At the recommended measure's picks: holds in {counts.get('holds', 0)} of {len(picked)}, "
                          f"reversed in {counts.get('reversed', 0)}, tie in {counts.get('tie', 0)}.")
         lines.append("")
+    main = [s for s in selectors if kinds[s] in ("best", "recommended")]
     lines += ["### The leaders and their ties", "",
-              "| truth | " + " | ".join(f"{names[s]}: leader | tied with it" for s in selectors) + " |",
-              "|---|" + "---|---|" * len(selectors)]
+              "The leader by each truth, and the combinations tied with it, at their best maps"
+              + (" and at the recommended measure's picks" if rec else "") + " (the paper's measures' picks: in "
+              "the tables per truth below).", "",
+              "| truth | " + " | ".join(f"{names[s]}: leader | tied with it" for s in main) + " |",
+              "|---|" + "---|---|" * len(main)]
     for truth, g in table.groupby("truth", sort=False):
         cells = []
-        for s in selectors:
+        for s in main:
             sel = g[g["selector"] == s]
             if sel.empty:
                 cells += ["n/a", ""]
                 continue
-            cells += [sel["leader"].iloc[0], ", ".join(sel.loc[sel["group"] == "tie", "combination"]) or "none"]
+            cells += [sel["leader"].iloc[0], _ties(sel)]
         lines.append(f"| {TRUTH_LABELS.get(truth, truth)} | " + " | ".join(cells) + " |")
     lines.append("")
     for truth, g in table.groupby("truth", sort=False):
         t = next(t for t in peers.TRUTHS if t.key == truth)
         fmt = VALUE_FORMATS.get(truth, ".3f")
         lines += [f"### {t.label} (`{truth}`, {'higher' if t.higher_is_better else 'lower'} is better)", "",
+                  "Median / worst over the cases, mean rank among the combinations, place against the leader "
+                  "(the paper's measures' picks: median / worst, place).", "",
                   "| combination | " + " | ".join(f"{names[s]}: median / worst | rank | against the leader"
-                                                 for s in selectors) + " |",
-                  "|---|" + "---|---|---|" * len(selectors)]
+                                                 for s in main)
+                  + "".join(f" | {names[s]}" for s in paper) + " |",
+                  "|---|" + "---|---|---|" * len(main) + "---|" * len(paper)]
         by = {s: g[g["selector"] == s].set_index("combination") for s in selectors}
         order = by[peers.BEST].sort_values("mean_rank").index if peers.BEST in by else g["combination"].unique()
         for c in order:
             cells = []
-            for s in selectors:
+            for s in main:
                 if c not in by[s].index:
                     cells += ["n/a", "", ""]
                     continue
                 r = by[s].loc[c]
-                cells += [f"{_num(r['median'], fmt)} / {_num(r['worst'], fmt)}", f"{r['mean_rank']:.1f}",
-                          _group(r)]
+                cells += [f"{_num(r['median'], fmt)} / {_num(r['worst'], fmt)}", f"{r['mean_rank']:.1f}", _group(r)]
+            for s in paper:
+                if c not in by[s].index:
+                    cells.append("n/a")
+                    continue
+                r = by[s].loc[c]
+                cells.append(f"{_num(r['median'], fmt)} / {_num(r['worst'], fmt)}, {r['group']}")
             lines.append(f"| {c} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)

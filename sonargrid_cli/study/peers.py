@@ -26,7 +26,8 @@ first run (and not changed after seeing its results):
   dwarfs the paper room's), so a mean difference would be the largest world's; the sign test
   asks only in how many cases one is better, and is checked by hand.
 - The **order**: the mean rank of each combination among the combinations in each case (1 =
-  the best; equal values share their mean rank). The **leader** has the lowest mean rank (the
+  the best; equal values share their mean rank; among those the selector covers: VSDNS picks
+  under Bayes only, so its ranks are among fewer combinations than the best map's). The **leader** has the lowest mean rank (the
   first combination in the sweep's order among equal ones); every combination whose sign test
   against the leader is not significant is **tied with the leader**; the rest are *behind*.
 - Caveats, said with the results: the three seeds of a world share the world, so the 15

@@ -241,14 +241,15 @@ def peers_markdown(table: pd.DataFrame, claims: pd.DataFrame, rows: pd.DataFrame
 
 def peers_figure(table: pd.DataFrame, path: Path) -> Path:
     """Per truth, each combination's mean rank among the combinations over the cases: its best map
-    (circle) and each ground-free pick (other markers); filled where the row is the leader or tied
-    with it."""
+    (circle) and the recommended measure's pick (diamond); filled where the row is the leader or tied
+    with it. (The paper's measures are left out: VSDNS exists under Bayes only, so its ranks are
+    among fewer combinations and would not compare.)"""
     import matplotlib.pyplot as plt
 
     from ..render.maps import save_figure
 
     truths = list(dict.fromkeys(table["truth"]))
-    selectors = list(dict.fromkeys(table["selector"]))
+    selectors = list(dict.fromkeys(table.loc[table["selector_kind"].isin(["best", "recommended"]), "selector"]))
     combos = list(dict.fromkeys(table["combination"]))
     ncols = min(4, len(truths))
     nrows = math.ceil(len(truths) / ncols)

@@ -81,7 +81,7 @@ def truth_tables(results: pd.DataFrame) -> list[Table]:
         if g.empty:
             continue
         cells = {(r.combination, r.truth): (format(r.value, VALUE_FORMATS.get(r.truth, ".3f"))
-                                            + ("" if s.key == BEST or r.rank_in_combination != r.rank_in_combination
+                                            + ("" if s.key == BEST or pd.isna(r.rank_in_combination)
                                                else f" (#{int(r.rank_in_combination)})"))
                  for r in g.itertuples()}
         combos = list(dict.fromkeys(rows["combination"]))

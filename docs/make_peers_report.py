@@ -20,6 +20,7 @@ command; every number comes from those files.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import shutil
@@ -28,6 +29,8 @@ import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
+
+from sonargrid_cli.study.runner import SIMULATION
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDY_CONFIG = Path("configs") / "study-peers.yaml"
@@ -69,6 +72,8 @@ def main(argv=None) -> int:
     section = section.replace("figures/peers_best_maps.png", "peers_best_maps.png")
     section = section.replace("## Peers: every", "## In the bundled paper room alone: every", 1)
     when = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    seconds = json.loads((ROOT / STUDY_RUN / "study.json").read_text()).get("case_seconds") or {}
+    simulation = seconds.pop(SIMULATION, 0.0)  # the runs of every case, simulated at once
     (OUT / "README.md").write_text(
         "# Peers: the paper's model among the sonar models other tools use\n\n"
         "<!-- Written by `python docs/make_peers_report.py`; do not edit by hand, rerun it. -->\n\n"
@@ -79,9 +84,12 @@ def main(argv=None) -> int:
         "Carlo localisation of run b in the map of run a and navigation planned on the map and driven in the "
         "truth.\n\n"
         f"## Across the worlds and seeds\n\n`sonargrid study {STUDY_CONFIG}` (the study's five worlds x three "
-        f"seeds with `sweep: peers.yaml`): this invocation took {study_wall:.0f} s of wall time and "
-        f"{study_cpu:.0f} s of CPU time on {os.cpu_count()} cores ({when}; results already computed are reused, "
-        "so a resumed run is faster; `runs/study-peers/study.json` keeps each case's sweep time). Files: "
+        f"seeds with `sweep: peers.yaml`). Computing its {len(seconds)} cases took "
+        f"{sum(seconds.values()) + simulation:.0f} s of wall time in all ({simulation:.0f} s simulating the runs, "
+        "all cases at once, and each case's sweep timed as it was computed, in `runs/study-peers/study.json`; "
+        "on a machine shared with other work these include its waits). This invocation of the script: "
+        f"{study_wall:.0f} s of wall time and {study_cpu:.0f} s of CPU time on {os.cpu_count()} cores ({when}; "
+        "results already computed are reused). Files: "
         "`peers.csv` (per truth, selector and combination), `peers_pairs.csv` (the sign test of every pair), "
         "`peers_claim.csv` (proposed against standard).\n\n"
         + (ROOT / STUDY_RUN / "peers.md").read_text() + "\n![Mean rank of each combination](peers.png)\n\n"

@@ -2,7 +2,9 @@
 
 Data flow: study config -> per world and seed, simulate two runs -> sweep them (the
 sweep package, resumable) -> per-case rows (``verdict.case_rows``) -> the cross-world
-table (``verdict.across``) -> files (``write``).
+table (``verdict.across``) -> files (``write``). A sweep of several model x fusion runs
+(``configs/study-peers.yaml``) adds, per case, each combination's best map and ground-free
+picks (``peers.case_rows``) and across cases their paired comparison (``peers.across``).
 """
 
 from .config import StudyCase, StudyConfig, load_study

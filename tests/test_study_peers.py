@@ -37,7 +37,7 @@ def test_paired_leaves_out_missing_and_equal_cases_and_orients_by_the_truth():
     assert paired(a, b, False)["losses"] == 3  # lower is better: a's larger values are losses
 
 
-def frame_of_one_case(shift=0.0):
+def frame_of_one_case():
     """proposed/bayes: three maps; standard/bayes: two; every value by hand."""
     return pd.DataFrame({
         "point": [0, 1, 2, 3, 4],
@@ -48,11 +48,12 @@ def frame_of_one_case(shift=0.0):
         "loc_rms_mm": [300.0, 500.0, 100.0, 800.0, 900.0],
         "heldout_ll": [-1.0, -3.0, -2.0, -5.0, np.nan],  # the pick: point 0 (proposed), point 3 (standard)
         "vsdns": [0.3, 0.2, 0.1, 0.6, 0.5],  # lower is better: point 2, point 4
-    }).assign(map_score=lambda f: f["map_score"] + shift)
+    })
 
 
 def test_case_rows_give_each_combinations_best_and_picks_by_hand():
-    rows = {(r["combination"], r["truth"], r["selector"]): r for r in case_rows(frame_of_one_case(), "w/seed-1", CHOSEN)}
+    rows = {(r["combination"], r["truth"], r["selector"]): r
+            for r in case_rows(frame_of_one_case(), "w/seed-1", CHOSEN)}
     assert len(rows) == 2 * 2 * 3
     best = rows[("proposed/bayes", "map_score", BEST)]
     assert (best["point"], best["value"], best["rank_in_combination"], best["n_maps"]) == (1, 9.0, 1, 3)

@@ -27,9 +27,11 @@ first run (and not changed after seeing its results):
   asks only in how many cases one is better, and is checked by hand.
 - The **order**: the mean rank of each combination among the combinations in each case (1 =
   the best; equal values share their mean rank; among those the selector covers: VSDNS picks
-  under Bayes only, so its ranks are among fewer combinations than the best map's). The **leader** has the lowest mean rank (the
-  first combination in the sweep's order among equal ones); every combination whose sign test
-  against the leader is not significant is **tied with the leader**; the rest are *behind*.
+  under Bayes only, so its ranks are among fewer combinations than the best map's). The
+  **leader** has the lowest mean rank (the first combination in the sweep's order among equal
+  ones); every combination whose sign test against the leader is not significant is **tied
+  with the leader**; the rest are *behind* (or *ahead*, should one win the test against the
+  leader in spite of a higher mean rank).
 - Caveats, said with the results: the three seeds of a world share the world, so the 15
   cases are not independent draws (the test is the more confident for it), and many pairs are
   tested at 0.05 each without a correction for multiplicity (one in twenty ties would be

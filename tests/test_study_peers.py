@@ -10,7 +10,8 @@ import pandas as pd
 import pytest
 
 from sonargrid_cli.resources import PAPER_RUN_DIR
-from sonargrid_cli.study.peers import BEST, Selector, across, case_rows, claim, paired, selectors, sign_test
+from sonargrid_cli.study.peers import (BEST, Selector, across, case_rows, claim, paired, selectors, sign_test,
+                                       worlds)
 from sonargrid_cli.study.verdict import MEASURES
 
 from .conftest import run_cli
@@ -35,6 +36,15 @@ def test_paired_leaves_out_missing_and_equal_cases_and_orients_by_the_truth():
     b = np.array([0.0, 2.0, 1.0, 1.0, 4.0, np.nan])
     assert paired(a, b, True) == {"wins": 3, "losses": 0, "equal": 1, "p": 0.25, "verdict": "tie"}
     assert paired(a, b, False)["losses"] == 3  # lower is better: a's larger values are losses
+
+
+def test_worlds_count_those_where_every_seed_agrees():
+    a = np.array([2.0, 2.0, 2.0, 0.0, 0.0, 1.0, np.nan, 1.0, 3.0, 0.0])
+    b = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0])
+    labels = ["x", "x", "x", "y", "y", "z", "z", "w", "v", "v"]
+    # x: all for a; y: all for b; z: its one seed with both values for a; w: equal; v: one each way
+    assert worlds(a, b, labels, True) == (2, 1)
+    assert worlds(a, b, labels, False) == (1, 2)
 
 
 def frame_of_one_case():
@@ -124,6 +134,8 @@ def test_where_the_papers_claim_stands_under_each_rule():
     assert (ds["wins"], ds["losses"], ds["claim"]) == (2, 13, "reversed")
     assert ds["p"] == pytest.approx(2 * (105 + 15 + 1) / 32768)
     assert (c.loc["himm", "equal"], c.loc["himm", "claim"]) == (8, "holds")
+    assert (c.loc["bayes", "worlds_for"], c.loc["bayes", "worlds_against"]) == (1, 0)  # one world, every seed
+    assert (ds["worlds_for"], ds["worlds_against"]) == (0, 0)
     assert c.loc["himm", "p"] == pytest.approx(2 / 128)
     assert len(c) == 3  # only proposed against standard under the same rule
 
@@ -134,10 +146,10 @@ def test_the_written_comparison_names_ties_and_the_claim(tmp_path):
     rows = long_rows({"proposed/bayes": A, "standard/bayes": B, "elfes/bayes": C})
     table, pairs = across(rows)
     text = peers_markdown(table, claim(pairs), pd.DataFrame(rows))
-    assert "| map score | bayes | **holds** (12-3, p 0.04) |" in text
+    assert "| map score | bayes | **holds** (12-3, p 0.04; worlds 0-0) |" in text  # one world, its seeds split
     assert "| map score | proposed/bayes | elfes/bayes |" in text  # the leader, and the one tied with it
-    assert "| standard/bayes | 9 / 9 | 2.3 | behind (3-12, p 0.04) |" in text
-    assert "| elfes/bayes | 9 / 9 | 2.2 | tie (4-11, p 0.12) |" in text
+    assert "| standard/bayes | 9 / 9 | 2.3 | behind (3-12, p 0.04; worlds 0-0) |" in text
+    assert "| elfes/bayes | 9 / 9 | 2.2 | tie (4-11, p 0.12; worlds 0-0) |" in text
 
 
 @pytest.mark.slow

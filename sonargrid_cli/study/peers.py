@@ -32,6 +32,9 @@ first run (and not changed after seeing its results):
   ones); every combination whose sign test against the leader is not significant is **tied
   with the leader**; the rest are *behind* (or *ahead*, should one win the test against the
   leader in spite of a higher mean rank).
+- Beside the test, a descriptor of the margin against the seeds (it decides nothing): the
+  worlds where every seed favours the one (``worlds_for``) or the other (``worlds_against``);
+  a world whose seeds disagree counts for neither.
 - Caveats, said with the results: the three seeds of a world share the world, so the 15
   cases are not independent draws (the test is the more confident for it), and many pairs are
   tested at 0.05 each without a correction for multiplicity (one in twenty ties would be
@@ -163,6 +166,20 @@ def paired(a: np.ndarray, b: np.ndarray, higher_is_better: bool) -> dict:
     return {"wins": wins, "losses": losses, "equal": int(both.sum()) - wins - losses, "p": p, "verdict": verdict}
 
 
+def world_of(case: str) -> str:
+    """The world of a case label (``world/seed-k``)."""
+    return case.split("/", 1)[0]
+
+
+def worlds(a: np.ndarray, b: np.ndarray, labels: Sequence[str], higher_is_better: bool) -> tuple[int, int]:
+    """The worlds where every seed with both values favours ``a``, and those where every one favours
+    ``b`` (``labels``: each case's world); a world with seeds either way, or equal, counts for neither."""
+    d = _oriented(a - b, higher_is_better)
+    keep = np.isfinite(d)
+    by = pd.Series(d[keep]).groupby(np.asarray(labels)[keep], sort=False)
+    return int(by.apply(lambda x: bool((x > 0).all())).sum()), int(by.apply(lambda x: bool((x < 0).all())).sum())
+
+
 def _wide(g: pd.DataFrame) -> pd.DataFrame:
     """Cases x combinations of the chosen maps' truth values, combinations in the sweep's order."""
     order = list(dict.fromkeys(g["combination"]))
@@ -189,11 +206,13 @@ def across(rows: list[dict] | pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]
         combos = list(wide.columns)
         leader = min(combos, key=lambda c: (mean_rank[c], combos.index(c)))
         lead = wide[leader].to_numpy(dtype=float)
+        labels = [world_of(c) for c in wide.index]
         kind = g["selector_kind"].iloc[0]
         for c in combos:
             v = wide[c].to_numpy(dtype=float)
             finite = v[np.isfinite(v)]
             test = paired(v, lead, higher)
+            w_for, w_against = worlds(v, lead, labels, higher)
             group = "leader" if c == leader else ("tie" if test["verdict"] == "tie" else
                                                  "ahead" if test["verdict"] == "a" else "behind")
             worst = (finite.min() if higher else finite.max()) if finite.size else math.nan
@@ -201,12 +220,16 @@ def across(rows: list[dict] | pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]
                           "cases": int(finite.size), "median": float(np.median(finite)) if finite.size else math.nan,
                           "worst": float(worst), "mean_rank": float(mean_rank[c]), "leader": leader,
                           "wins_vs_leader": test["wins"], "losses_vs_leader": test["losses"],
-                          "p_vs_leader": test["p"], "group": group})
+                          "p_vs_leader": test["p"], "worlds_for_vs_leader": w_for,
+                          "worlds_against_vs_leader": w_against, "group": group})
         for i, a in enumerate(combos):
             for b in combos[i + 1:]:
-                test = paired(wide[a].to_numpy(dtype=float), wide[b].to_numpy(dtype=float), higher)
+                va, vb = wide[a].to_numpy(dtype=float), wide[b].to_numpy(dtype=float)
+                test = paired(va, vb, higher)
+                w_a, w_b = worlds(va, vb, labels, higher)
                 verdict = {"a": a, "b": b, "tie": "tie"}[test["verdict"]]
-                pairs.append({"truth": truth, "selector": selector, "a": a, "b": b, **test, "verdict": verdict})
+                pairs.append({"truth": truth, "selector": selector, "a": a, "b": b, **test, "verdict": verdict,
+                              "worlds_a": w_a, "worlds_b": w_b})
     return pd.DataFrame(table), pd.DataFrame(pairs)
 
 
@@ -223,7 +246,9 @@ def claim(pairs: pd.DataFrame, first: str = CLAIM[0], second: str = CLAIM[1]) ->
             my, fy = y.split("/", 1)
             if mx == first and my == second and fx == fy:
                 wins, losses = (r.losses, r.wins) if flip else (r.wins, r.losses)
+                w_for, w_against = (r.worlds_b, r.worlds_a) if flip else (r.worlds_a, r.worlds_b)
                 stands = "tie" if r.verdict == "tie" else ("holds" if r.verdict == x else "reversed")
                 out.append({"fusion": fx, "truth": r.truth, "selector": r.selector, "wins": wins,
-                            "losses": losses, "equal": r.equal, "p": r.p, "claim": stands})
+                            "losses": losses, "equal": r.equal, "p": r.p, "worlds_for": w_for,
+                            "worlds_against": w_against, "claim": stands})
     return pd.DataFrame(out)

@@ -120,15 +120,18 @@ def task_markdown(table: pd.DataFrame, top: float = TOP_FRACTION) -> str:
     return "\n".join(lines)
 
 
-def _test(wins, losses, p) -> str:
-    return f"{wins}-{losses}, p {p:.2g}" if p < 0.01 else f"{wins}-{losses}, p {p:.2f}"
+def _test(wins, losses, p, w_for, w_against) -> str:
+    test = f"{wins}-{losses}, p {p:.2g}" if p < 0.01 else f"{wins}-{losses}, p {p:.2f}"
+    return f"{test}; worlds {w_for}-{w_against}"
 
 
 def _group(r) -> str:
     """A combination's place against the leader: leader, tie, behind or ahead, with the sign test."""
     if r.group == "leader":
         return "**leader**"
-    return f"{r.group} ({_test(r.wins_vs_leader, r.losses_vs_leader, r.p_vs_leader)})"
+    test = _test(r.wins_vs_leader, r.losses_vs_leader, r.p_vs_leader, r.worlds_for_vs_leader,
+                 r.worlds_against_vs_leader)
+    return f"{r.group} ({test})"
 
 
 def _ties(sel: pd.DataFrame) -> str:
@@ -142,7 +145,8 @@ def _ties(sel: pd.DataFrame) -> str:
 
 
 def _claim_cell(r) -> str:
-    return f"{'**' + r.claim + '**' if r.claim != 'tie' else 'tie'} ({_test(r.wins, r.losses, r.p)})"
+    return (f"{'**' + r.claim + '**' if r.claim != 'tie' else 'tie'} "
+            f"({_test(r.wins, r.losses, r.p, r.worlds_for, r.worlds_against)})")
 
 
 def peers_markdown(table: pd.DataFrame, claims: pd.DataFrame, rows: pd.DataFrame) -> str:
@@ -168,7 +172,9 @@ def peers_markdown(table: pd.DataFrame, claims: pd.DataFrame, rows: pd.DataFrame
         f"better, equal values left out); a difference is named only at p < {peers.ALPHA}, else it is a **tie**. "
         f"Order: the mean rank among the combinations per case (1 = best); the leader has the lowest, and every "
         f"combination the sign test cannot separate from it is tied with it. Cells read `wins-losses` of the row "
-        f"against the leader. Caveats: the seeds of a world share the world, so the cases are not independent "
+        f"against the leader, then `worlds for-against`: the worlds where every seed favours the row, "
+        f"and those where every one favours the other (a margin against the seeds' spread, beside the test; it decides "
+        f"nothing). Caveats: the seeds of a world share the world, so the cases are not independent "
         f"draws, and every pair is tested at {peers.ALPHA} without a correction for the number of tests.",
         ""]
     if not claims.empty:

@@ -179,6 +179,8 @@ def _ros_layer(table, model, parts, moments, clear_on_max_reading):
 
 
 RULES: dict[str, FusionRule] = {}
+#: Fusion rules of other installed packages: a :class:`FusionRule`, or a module registering one.
+ENTRY_POINT_GROUP = "sonargrid.fusion"
 
 
 def register(rule: FusionRule) -> FusionRule:
@@ -186,6 +188,19 @@ def register(rule: FusionRule) -> FusionRule:
         raise ValueError(f"fusion rule {rule.name!r} is already registered")
     RULES[rule.name] = rule
     return rule
+
+
+def unregister(name: str) -> None:
+    """Remove a rule (tests that register a toy rule clean up with this)."""
+    RULES.pop(name, None)
+
+
+def discover() -> tuple[str, ...]:
+    """Load the rules other installed packages declare under :data:`ENTRY_POINT_GROUP`
+    (``plugins.discover``). Returns the names of the rules added."""
+    from ..plugins import discover as load
+
+    return load(ENTRY_POINT_GROUP, "fusion rule", RULES, FusionRule, register)
 
 
 def get(name: str) -> FusionRule:

@@ -74,7 +74,10 @@ def _specialised_copy(kernel, entry, bind):
     if fn is kernel:
         return copy
     options = {k: v for k, v in kernel.targetoptions.items() if k != "nopython"}
-    return njit(**{**options, "cache": entry.builtin})(copy)
+    # on disk only what the package's sources key (compiled_cache): a model or rule from outside is compiled per process
+    ours = entry.builtin and all(getattr(f, "__module__", "").startswith(__package__.split(".")[0] + ".")
+                                 for f in bind.values())
+    return njit(**{**options, "cache": ours})(copy)
 
 
 def model_rows(table, model):

@@ -20,7 +20,6 @@ cached on disk for the package's own models, once per process for another packag
 from __future__ import annotations
 
 import inspect
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -209,28 +208,12 @@ def entry_for(model) -> ModelEntry:
 
 
 def discover() -> tuple[str, ...]:
-    """Load the models other installed packages declare under :data:`ENTRY_POINT_GROUP`.
+    """Load the models other installed packages declare under :data:`ENTRY_POINT_GROUP`
+    (``plugins.discover``): a module that registers its model on import, or a
+    :class:`ModelEntry`. Returns the names of the models added."""
+    from ..plugins import discover as load
 
-    An entry point names a module that registers its model on import, or a
-    :class:`ModelEntry` (registered here). One that fails to load is a warning naming it,
-    never the end of the program; a name already registered is left as it is. Returns the
-    names of the models added.
-    """
-    from importlib.metadata import entry_points
-
-    added = []
-    for point in entry_points(group=ENTRY_POINT_GROUP):
-        before = set(MODELS)
-        try:
-            loaded = point.load()
-            if isinstance(loaded, ModelEntry) and loaded.name not in MODELS:
-                register(loaded)
-        except Exception as exc:  # another package's bug must not stop sonargrid
-            warnings.warn(f"model plugin {point.name!r} ({point.value}) did not load: {type(exc).__name__}: {exc}",
-                          RuntimeWarning, stacklevel=2)
-            continue
-        added += sorted(set(MODELS) - before)
-    return tuple(added)
+    return load(ENTRY_POINT_GROUP, "model", MODELS, ModelEntry, register)
 
 
 def label(name: str) -> str:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import pandas as pd
 
-from sonargrid_cli.report.recommendation import most_reliable, recommend, recommendation_text
+from sonargrid_cli.study.recommendation import most_reliable, recommend, recommendation_text
 
 
 def evidence():
@@ -47,7 +47,7 @@ def test_a_report_without_a_ground_map_names_the_recommended_set(tmp_path):
     """A real sweep of two logs with no truth: the report's truth section names the pick of the
     measure the bundled study (configs/data/study/task.csv) found most reliable, and its map."""
     from sonargrid_cli.report import build_report
-    from sonargrid_cli.report.recommendation import read_evidence
+    from sonargrid_cli.study.recommendation import read_evidence
     from sonargrid_cli.sweep import load_config, run_sweep
 
     from .test_report import make_config

@@ -81,7 +81,7 @@ def test_case_rows_give_each_combinations_best_and_picks_by_hand():
 def test_selectors_put_the_recommended_measure_first_and_the_papers_after():
     cols = ["vsdns", "noise_known", "agreement_all", "heldout_ll", "map_score"]
     keys = [(s.key, s.kind) for s in selectors(cols)]
-    # the bundled study's evidence recommends the held-out log-likelihood (report/recommendation.py)
+    # the bundled study's evidence recommends the held-out log-likelihood (study/recommendation.py)
     assert keys == [(BEST, "best"), ("heldout_ll", "recommended"), ("vsdns", "paper"), ("noise_known", "paper"),
                     ("agreement_all", "paper")]
     assert [s.key for s in selectors(["vsdns"])] == [BEST, "vsdns"]

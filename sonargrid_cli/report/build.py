@@ -28,9 +28,9 @@ from .markdown import render_markdown
 from .peers import combinations, peers_section
 from .reproduction import reproduction_section
 from .rosmap_export import export_best_maps
-from .run import PARAMETER_LABELS, MapSource, Run, open_run
+from .run import PARAMETER_LABELS, MapSource, Run, RunResults, open_run
 from ..study.verdict import task_rows
-from .recommendation import read_evidence, recommend, recommendation_text
+from ..study.recommendation import read_evidence, recommend, recommendation_text
 from .tables import best_by, params_text, point_params, tendencies, tendency_sentence, vsdns_tables
 from .truth_analysis import CONFOUND_FRACTION, GOOD_RHO, WEAK_RHO, truth_analysis
 
@@ -451,8 +451,6 @@ class _Builder:
 
     def explorer(self) -> Section | None:
         """The explorer over every map of the paper sections' points that did not fail (``explorer``)."""
-        from ..api import RunResults
-
         if self.run.ok.empty:
             return None
         try:

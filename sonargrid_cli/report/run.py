@@ -8,13 +8,15 @@ and gathers what the report needs, :class:`MapSource` hands out posterior maps
 from __future__ import annotations
 
 import json
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..errors import InputError, SonargridError
+from ..errors import InputError, ParameterError, SonargridError
 from ..geometry import Grid
 from ..sweep.store import MANIFEST, RESULTS
 from ..yamlfile import read_yaml_file
@@ -361,3 +363,92 @@ class MapSource:
             self._cache[key] = built.posterior()
             self.rebuilt += 1
         return self._cache[key]
+
+
+class RunResults:
+    """A sweep's run directory, opened: its results and the map of any point.
+
+    Attributes
+    ----------
+    dir : Path
+    results : DataFrame
+        One row per finished point: ``point``, ``model``, ``fusion``, the parameters, every measure.
+    config : dict
+        The resolved config.
+    grid : Grid
+    truth : ndarray or None
+        The three-state true map the run scored against.
+    status : str
+        ``complete``, ``incomplete``, ``interrupted``, ``running``...
+    """
+
+    def __init__(self, run, source=None):
+        self.run = run  # report.run.Run: what open_run read (the report holds one too)
+        self.source = source if source is not None else MapSource(run)
+        self.dir, self.results, self.config = self.run.dir, self.run.results, self.run.config
+        self.truth, self.status = self.run.truth, self.run.status
+
+    @property
+    def grid(self) -> Grid:
+        return self.source.grid()
+
+    def map(self, point: int) -> np.ndarray:
+        """The map of sweep point ``point``: from ``maps.npy`` when kept, else rebuilt as the sweep built it."""
+        return self.source.for_point(int(point))
+
+    def maps(self, points=None) -> np.ndarray:
+        """The maps of ``points`` (default every point of the results, in their order), ``(K, ny, nx)``.
+
+        Rebuilt maps are built in batches of one model, rule and cone (one pass over the table
+        per batch, as the sweep builds them) on one thread per core: the 1440 maps of the paper's sweep
+        take about 21 s of CPU.
+        """
+        from ..fusion import rules
+        from ..fusion.bayes import batch_size
+        from ..models import make_model
+
+        points = self.results["point"].to_numpy() if points is None else np.asarray(points)
+        stack = self.source._stack
+        grid = self.grid
+        out = np.empty((len(points), grid.ny, grid.nx))
+        todo = []
+        for k, point in enumerate(points):
+            if stack is not None and 0 <= point < stack.shape[0] and np.isfinite(stack[point]).all():
+                out[k] = stack[point]
+            else:
+                todo.append(k)
+        groups: dict[tuple, list] = {}
+        for k in todo:
+            model, fusion, params = self.point_setup(int(points[k]))
+            rule = rules.parse_label(fusion)[0]
+            if not rule.batched:
+                out[k] = self.map(int(points[k]))
+                continue
+            built = make_model(model, **params)
+            groups.setdefault((fusion, model, float(built.cone_deg)), []).append((k, built))
+        size = batch_size(grid.n_cells)
+        batches = [(fusion, group[i:i + size]) for (fusion, _, _), group in groups.items()
+                   for i in range(0, len(group), size)]
+        if batches:
+            table = self.source.inputs().tables["a"]
+
+            def build(batch):  # the kernels release the GIL: one thread per core
+                fusion, part = batch
+                maps = rules.parse_label(fusion)[0].build_many(table, [b for _, b in part], 1, False).posteriors()
+                out[[k for k, _ in part]] = maps
+
+            with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+                list(pool.map(build, batches))
+        self.source.rebuilt += sum(len(g) for g in groups.values())
+        return out
+
+    def point_setup(self, point: int) -> tuple[str, str, dict]:
+        """``(model, fusion label, parameters)`` of sweep point ``point``, from its results row."""
+        row = self.results.loc[self.results["point"] == point]
+        if row.empty:
+            raise ParameterError(f"point {point} is not in the results of {self.dir}")
+        row = row.iloc[0]
+        model = str(row["model"]) if isinstance(row.get("model"), str) else self.run.model
+        fusion = str(row["fusion"]) if isinstance(row.get("fusion"), str) else "bayes"
+        params = {p: float(row[p]) for p in MODEL_PARAMETERS.get(model, ()) if p in row and row[p] == row[p]}
+        return model, fusion, params

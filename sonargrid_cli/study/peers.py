@@ -8,7 +8,7 @@ each truth (the task truth, ``TASK_TRUTHS``, and every static truth score, ``STA
   robot's task to try each map on) would get, the combination's ceiling;
 - **pick**: the map a ground-free measure picks among the combination's maps: what a user
   without a ground map gets. The measures: the one the project recommends
-  (``report.recommendation.most_reliable`` on the bundled study's evidence) and the paper's
+  (``study.recommendation.most_reliable`` on the bundled study's evidence) and the paper's
   own (``origin == "paper"`` in ``verdict.MEASURES``). The pick does not look at the truth
   (the first of equal measure values, in the sweep's order); a pick whose truth score is
   missing stays missing.
@@ -71,9 +71,9 @@ def combinations(results: pd.DataFrame) -> list[tuple[str, str]]:
 
 
 def recommended_measure(columns) -> Measure | None:
-    """The measure the project recommends for a run with these columns (``report.recommendation``),
+    """The measure the project recommends for a run with these columns (``study.recommendation``),
     or None without the bundled study's evidence."""
-    from ..report.recommendation import most_reliable, read_evidence
+    from .recommendation import most_reliable, read_evidence
 
     evidence = read_evidence()
     row = most_reliable(evidence, columns) if evidence is not None else None

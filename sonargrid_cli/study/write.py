@@ -163,7 +163,7 @@ def peers_markdown(table: pd.DataFrame, claims: pd.DataFrame, rows: pd.DataFrame
         f"{n_cases} cases (every world and seed of the study). Per model x fusion rule (a combination) and per "
         "truth: its **best map** by that truth (what a user with a ground map gets: the combination's ceiling) "
         "and the map a ground-free measure **picks** among the combination's maps (what a user without one "
-        "gets): " + (f"the project's recommended measure (`{rec[0]}`, `report/recommendation.py`), " if rec else "")
+        "gets): " + (f"the project's recommended measure (`{rec[0]}`, `study/recommendation.py`), " if rec else "")
         + "the paper's measures (" + ", ".join(f"`{s}`" for s in paper) + "). A measure a fusion rule does not "
         "compute (VSDNS under Dempster-Shafer and HIMM) picks nothing there.",
         "",

@@ -387,6 +387,7 @@ class RunResults:
         self.source = source if source is not None else MapSource(run)
         self.dir, self.results, self.config = self.run.dir, self.run.results, self.run.config
         self.truth, self.status = self.run.truth, self.run.status
+        self._rows = None  # point -> its results row, built on first need
 
     @property
     def grid(self) -> Grid:
@@ -444,10 +445,11 @@ class RunResults:
 
     def point_setup(self, point: int) -> tuple[str, str, dict]:
         """``(model, fusion label, parameters)`` of sweep point ``point``, from its results row."""
-        row = self.results.loc[self.results["point"] == point]
-        if row.empty:
+        if self._rows is None:  # one look-up table, not a scan of the results per point (1440 scans: 6 s)
+            self._rows = dict(zip(self.results["point"].astype(int), self.results.to_dict("records")))
+        row = self._rows.get(int(point))
+        if row is None:
             raise ParameterError(f"point {point} is not in the results of {self.dir}")
-        row = row.iloc[0]
         model = str(row["model"]) if isinstance(row.get("model"), str) else self.run.model
         fusion = str(row["fusion"]) if isinstance(row.get("fusion"), str) else "bayes"
         params = {p: float(row[p]) for p in MODEL_PARAMETERS.get(model, ()) if p in row and row[p] == row[p]}

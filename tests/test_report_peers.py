@@ -63,3 +63,23 @@ def test_the_verdict_is_computed_from_the_numbers():
     assert "Under bayes, proposed beats standard (9 against 2 at their best; 5 against -4 at their defaults) " \
            "and ranks 1 of 2 models." in text
     assert text.endswith("names the ties.")  # one run: no claim
+
+
+def test_the_section_says_where_each_models_defaults_come_from(tmp_path):
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from sonargrid_cli.geometry import Grid
+    from sonargrid_cli.report.document import Table
+    from sonargrid_cli.report.peers import peers_section
+
+    grid = Grid(0.1, 4, 3)
+    source = SimpleNamespace(for_params=lambda *a: np.full(grid.shape, 0.5), grid=lambda: grid)
+    section = peers_section(SimpleNamespace(results=results()), source, lambda name: tmp_path / f"{name}.png")
+    tables = {b.caption: b for b in section.blocks if isinstance(b, Table)}
+    sources = dict(tables["Where each model's default parameters come from (the 'default' column)"].rows)
+    assert set(sources) == {"proposed", "standard", "ros"}
+    assert sources["proposed"].startswith("p1, p2, p3, p4, p5: authors: the paper's Figure 6")  # one clause, every parameter
+    assert "Figure 6, left" in sources["standard"] and "max_range" not in sources["standard"]  # from the log: no default
+    assert "RangeSensorLayer" in sources["ros"] and "ours" in sources["ros"]

@@ -137,6 +137,9 @@ def peers_section(run, source, figure_path) -> Section | None:
                 ("model", "fusion", "maps", "best", "default", *measures), rows))
     for table in truth_tables(run.results):
         s.add(table)
+    models = list(dict.fromkeys(e["model"] for e in entries))
+    s.add(Table("Where each model's default parameters come from (the 'default' column)", ("model", "defaults"),
+                tuple((m, MODELS[m].sources()) for m in models if m in MODELS)))
     s.add(Text(verdict(entries), "verdict"))
     panels = [(f"{e['model']} / {e['fusion']}: {e['best_score']:.0f}",
                source.for_params(e["best_params"], e["model"], e["fusion"])) for e in entries]

@@ -86,7 +86,7 @@ def model_for_log(name: str, params: dict, log: SonarLog, resolution: float):
     try:
         return make_model(name, **filled)
     except ParameterError as exc:  # a value the user did not give: say where it came from
-        taken = [k for k in filled if k not in params and str(exc).startswith(f"{k} must")]
+        taken = [k for k in filled if k not in params and str(exc).startswith((f"{k}:", f"{k} must"))]
         if taken:
             raise ParameterError(f"{exc}, taken from the log and the grid's resolution {resolution:g} m: "
                                  f"set {taken[0]} or use a coarser resolution") from None

@@ -48,7 +48,7 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
 def test_map_refuses_a_length_beyond_any_grid(tmp_path, model, name, value):
     log = one_reading_log(tmp_path / "one.sonarlog")
     result = run_cli("map", log, "--model", model, "--set", f"{name}={value}", "--npy", tmp_path / "x.npy")
-    one_line_error(result, f"{name} must be at most")
+    one_line_error(result, f"{name}: {name} <= ", "(no grid reaches further)")
     assert not (tmp_path / "x.npy").exists()
 
 
@@ -318,7 +318,7 @@ def test_motion_refuses_commands_beyond_the_longest_drive_before_the_work():
 def test_a_max_range_taken_from_the_log_beyond_the_longest_length_says_where_it_came_from(tmp_path):
     log = one_reading_log(tmp_path / "one.sonarlog")  # 5 m max range: 12,500 cells at 0.4 mm
     one_line_error(run_cli("map", log, "--model", "standard", "--resolution", "0.0004"),
-                   "max_range must be at most 10000 cells", "taken from the log", "coarser resolution")
+                   "max_range: max_range <= 10000 cells", "taken from the log", "coarser resolution")
     path = write(tmp_path, "c.yaml", f"""
         name: t
         logs: {{a: {log}}}
@@ -326,5 +326,6 @@ def test_a_max_range_taken_from_the_log_beyond_the_longest_length_says_where_it_
         model: standard
         parameters: {{beta: [10, 20]}}
         """)
-    one_line_error(run_cli("sweep", path, "--dry-run"), f"{path}: grid.resolution: max_range <= 10000 cells fails",
+    one_line_error(run_cli("sweep", path, "--dry-run"),
+                   f"{path}: grid.resolution: max_range <= 10000 cells (no grid reaches further) fails",
                    "taken from log a")

@@ -208,17 +208,17 @@ def test_map_writes_png(tmp_path):
 
 
 @pytest.mark.parametrize("extra,message", [
-    (["--set", "p3=0"], "p3 must be > 0"),
-    (["--set", "p5=0"], "p5 must lie in (0, 180]"),
-    (["--set", "p5=200"], "p5 must lie in (0, 180]"),
-    (["--set", "p4=1.2"], "p4 must lie in (0.5, 1)"),
-    (["--set", "p1=0"], "p1 must lie in (0, 0.5)"),
+    (["--set", "p3=0"], "p3: p3 > 0 must hold (got p3=0)"),
+    (["--set", "p5=0"], "p5: 0 < p5 <= 180 must hold"),
+    (["--set", "p5=200"], "p5: 0 < p5 <= 180 must hold (got p5=200)"),
+    (["--set", "p4=1.2"], "p4: 0.5 < p4 < 1 must hold"),
+    (["--set", "p1=0"], "p1: 0 < p1 < 0.5 must hold"),
     (["--set", "beta=10"], "unknown parameter 'beta'"),
     (["--set", "p3"], "expected NAME=VALUE"),
     (["--set", "p3=abc"], "is not a number"),
     (["--size", "100"], "expected two values"),
     (["--sonars", "0,9"], "sonar 9 is not in the log's header"),
-    (["--model", "standard", "--set", "max_occupied=1.5"], "max_occupied must lie in (0, 1)"),
+    (["--model", "standard", "--set", "max_occupied=1.5"], "max_occupied: 0 < max_occupied < 1 must hold"),
 ])
 def test_map_bad_input_one_line_no_traceback(tmp_path, extra, message):
     log_path = one_reading_log(tmp_path / "one.sonarlog")

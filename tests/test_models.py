@@ -130,11 +130,11 @@ def test_free_readings_give_empty_only():
 
 
 @pytest.mark.parametrize("kw, reason", [
-    ({"p3": 0}, "p3 must be > 0"), ({"p3": -1}, "p3 must be > 0"), ({"p5": 0}, "p5 must lie in"),
-    ({"p5": 181}, "p5 must lie in"), ({"p1": 0.0}, "p1 must lie in"), ({"p1": 0.6}, "p1 must lie in"),
-    ({"p4": 1.0}, "p4 must lie in"), ({"p4": 0.5}, "p4 must lie in"), ({"p2": 0.5}, "p2 must lie in"),
-    ({"p2": -0.1}, "p2 must lie in"), ({"p2": 0.4, "p4": 0.8}, "p4 must be at least 0.5 [+] p2"),
-    ({"p2": 0.3, "p1": 0.3}, "p1 must not exceed 0.5 - p2"), ({"p1": float("nan")}, "p1 must be a finite"),
+    ({"p3": 0}, "p3: p3 > 0 must hold"), ({"p3": -1}, "p3: p3 > 0 must hold"), ({"p5": 0}, "p5: 0 < p5 <= 180"),
+    ({"p5": 181}, "p5: 0 < p5 <= 180"), ({"p1": 0.0}, "p1: 0 < p1 < 0.5"), ({"p1": 0.6}, "p1: 0 < p1 < 0.5"),
+    ({"p4": 1.0}, "p4: 0.5 < p4 < 1"), ({"p4": 0.5}, "p4: 0.5 < p4 < 1"), ({"p2": 0.5}, "p2: 0 <= p2 < 0.5"),
+    ({"p2": -0.1}, "p2: 0 <= p2 < 0.5"), ({"p2": 0.4, "p4": 0.8}, r"p4: 0.5 \+ p2 <= p4 must hold \(got p4=0.8, p2=0.4\)"),
+    ({"p2": 0.3, "p1": 0.3}, r"p1: p1 <= 0.5 - p2 must hold \(got p1=0.3, p2=0.3\)"), ({"p1": float("nan")}, "p1 must be a finite"),
 ])
 def test_proposed_rejects_bad_parameters(kw, reason):
     # each case names the check that must refuse it: with that check removed, another one may

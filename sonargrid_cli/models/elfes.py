@@ -35,8 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..errors import ParameterError
-from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
+from .registry import ModelEntry, Parameter, check_parameters, constraint, length_constraint, register
 
 
 @njit(cache=True)
@@ -100,22 +99,7 @@ class ElfesModel:
     name = "elfes"
 
     def __post_init__(self) -> None:
-        for key in ("half_beam", "epsilon", "r_min", "empty_weight", "occupied_weight"):
-            value = getattr(self, key)
-            if not np.isfinite(value):
-                raise ParameterError(f"{key} must be a finite number (got {value!r})")
-        if not 0.0 < self.half_beam <= 180.0:
-            raise ParameterError(f"half_beam must lie in (0, 180] degrees (got {self.half_beam})")
-        if not self.epsilon > 0.0:
-            raise ParameterError(f"epsilon must be > 0 cells (got {self.epsilon})")
-        check_length("epsilon", self.epsilon)
-        if not self.r_min >= 0.0:
-            raise ParameterError(f"r_min must be >= 0 cells (got {self.r_min})")
-        check_length("r_min", self.r_min)
-        for key in ("empty_weight", "occupied_weight"):
-            value = getattr(self, key)
-            if not 0.0 < value < 1.0:
-                raise ParameterError(f"{key} must lie in (0, 1) (got {value})")
+        check_parameters(self)  # the entry's constraints: written once, below
 
     @property
     def cone_deg(self) -> float:

@@ -38,9 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..errors import ParameterError
 from .mrpt_raster import raster
-from .registry import ModelEntry, Parameter, constraint, register
+from .registry import ModelEntry, Parameter, check_parameters, constraint, register
 
 LOGODD_K = 16.0  # CLogOddsGridMapLUT: integer log-odds per unit of logit
 P2L_TABLE_SIZE = 127  # logoddscell_traits<int8_t>::P2LTABLE_SIZE
@@ -110,23 +109,7 @@ class MrptModel:
     name = "mrpt"
 
     def __post_init__(self) -> None:
-        keys = ("half_aperture", "max_occupancy_update_certainty", "max_freeness_update_certainty", "centred_cone")
-        for key in keys:
-            value = getattr(self, key)
-            if not np.isfinite(value):
-                raise ParameterError(f"{key} must be a finite number (got {value!r})")
-        if not 0.0 < self.half_aperture < 90.0:
-            raise ParameterError(f"half_aperture must lie in (0, 90) degrees (got {self.half_aperture})")
-        if not 0.5 <= self.max_occupancy_update_certainty < MAX_OCCUPANCY_CERTAINTY:
-            raise ParameterError(
-                f"max_occupancy_update_certainty must lie in [0.5, {MAX_OCCUPANCY_CERTAINTY:.4f}) "
-                f"(3 x its log-odds overflows MRPT's 8-bit cell above; got {self.max_occupancy_update_certainty})")
-        value = self.max_freeness_update_certainty
-        if not (value == 0.0 or 0.5 <= value <= 1.0):
-            raise ParameterError(f"max_freeness_update_certainty must be 0 (same as max_occupancy_update_certainty) "
-                                 f"or lie in [0.5, 1] (got {value})")
-        if self.centred_cone not in (0.0, 1.0):
-            raise ParameterError(f"centred_cone must be 0 (MRPT's cone) or 1 (centred; got {self.centred_cone})")
+        check_parameters(self)  # the entry's constraints: written once, below
 
     @property
     def cone_deg(self) -> float:
@@ -171,14 +154,15 @@ ENTRY = register(ModelEntry(
     constraints=(
         constraint("0 < half_aperture < 90", "half_aperture",
                    lambda v: (v["half_aperture"] > 0) & (v["half_aperture"] < 90)),
-        constraint(f"0.5 <= max_occupancy_update_certainty < {MAX_OCCUPANCY_CERTAINTY:.4f}",
+        constraint(f"0.5 <= max_occupancy_update_certainty < {MAX_OCCUPANCY_CERTAINTY:.4f} "
+                   "(above, 3 x its log-odds overflows MRPT's 8-bit cell)",
                    "max_occupancy_update_certainty",
                    lambda v: (v["max_occupancy_update_certainty"] >= 0.5)
                    & (v["max_occupancy_update_certainty"] < MAX_OCCUPANCY_CERTAINTY)),
-        constraint("max_freeness_update_certainty is 0 or in [0.5, 1]", "max_freeness_update_certainty",
+        constraint("max_freeness_update_certainty is 0 (as max_occupancy_update_certainty) or in [0.5, 1]", "max_freeness_update_certainty",
                    lambda v: (v["max_freeness_update_certainty"] == 0)
                    | ((v["max_freeness_update_certainty"] >= 0.5) & (v["max_freeness_update_certainty"] <= 1))),
-        constraint("centred_cone is 0 or 1", "centred_cone",
+        constraint("centred_cone is 0 (MRPT's cone) or 1 (centred)", "centred_cone",
                    lambda v: (v["centred_cone"] == 0) | (v["centred_cone"] == 1)),
     ),
     extent=lambda v: (v["half_aperture"], np.full(np.shape(v["half_aperture"]), math.sqrt(2.0))),

@@ -7,13 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..errors import ParameterError
 from .evaluate import evaluate
-from .registry import EPS, ModelEntry, Parameter, check_length, constraint, length_constraint, register
-
-# Slack on the constraints between parameters, so that a tie such as p4 = "0.5 + p2"
-# (rounded by the sweep config) is not refused for a last-bit rounding difference.
-TIE_TOLERANCE = 1e-12
+from .registry import EPS, ModelEntry, Parameter, check_parameters, constraint, length_constraint, register
 
 
 @njit(cache=True)
@@ -81,25 +76,7 @@ class ParameterizedModel:
     name = "proposed"
 
     def __post_init__(self) -> None:
-        for key in ("p1", "p2", "p3", "p4", "p5"):
-            value = getattr(self, key)
-            if not np.isfinite(value):
-                raise ParameterError(f"{key} must be a finite number (got {value!r})")
-        if not 0.0 < self.p1 < 0.5:
-            raise ParameterError(f"p1 must lie in (0, 0.5) (got {self.p1})")
-        if not 0.0 <= self.p2 < 0.5:
-            raise ParameterError(f"p2 must lie in [0, 0.5) (got {self.p2})")
-        if self.p1 > 0.5 - self.p2 + TIE_TOLERANCE:
-            raise ParameterError(f"p1 must not exceed 0.5 - p2 = {0.5 - self.p2:g} (got {self.p1})")
-        if not self.p3 > 0.0:
-            raise ParameterError(f"p3 must be > 0 cells (got {self.p3})")
-        check_length("p3", self.p3)
-        if not 0.5 < self.p4 < 1.0:
-            raise ParameterError(f"p4 must lie in (0.5, 1) (got {self.p4})")
-        if self.p4 < 0.5 + self.p2 - TIE_TOLERANCE:
-            raise ParameterError(f"p4 must be at least 0.5 + p2 = {0.5 + self.p2:g} (got {self.p4})")
-        if not 0.0 < self.p5 <= 180.0:
-            raise ParameterError(f"p5 must lie in (0, 180] degrees (got {self.p5})")
+        check_parameters(self)  # the entry's constraints: written once, below
 
     @property
     def cone_deg(self) -> float:

@@ -48,17 +48,10 @@ MAX_LENGTH_CELLS = float(round((2 * MAX_CELLS) ** 0.5))
 MAX_LENGTH_M = float(MAX_COORDINATE_M)
 
 
-def check_length(name: str, value: float, unit: str = "cells") -> None:
-    """Refuse a length parameter beyond :data:`MAX_LENGTH_CELLS` (or :data:`MAX_LENGTH_M`) in one line."""
-    limit = MAX_LENGTH_CELLS if unit == "cells" else MAX_LENGTH_M
-    if value > limit:
-        raise ParameterError(f"{name} must be at most {limit:g} {unit}: no grid reaches further (got {value:g})")
-
-
 def length_constraint(name: str, unit: str = "cells") -> "Constraint":
-    """The sweep's constraint of :func:`check_length`."""
+    """A length parameter at most :data:`MAX_LENGTH_CELLS` (or :data:`MAX_LENGTH_M`): no grid reaches further."""
     limit = MAX_LENGTH_CELLS if unit == "cells" else MAX_LENGTH_M
-    return constraint(f"{name} <= {limit:g} {unit}", name, lambda v: v[name] <= limit)
+    return constraint(f"{name} <= {limit:g} {unit} (no grid reaches further)", name, lambda v: v[name] <= limit)
 
 
 @dataclass(frozen=True)
@@ -205,6 +198,22 @@ def entry_for(model) -> ModelEntry:
     if isinstance(model, ModelEntry):
         return model
     return get(model if isinstance(model, str) else model.name)
+
+
+def check_parameters(model) -> None:
+    """Refuse ``model`` (an instance) unless its entry's constraints hold: the invariants stated
+    once, for the class (its ``__post_init__`` calls this) and for a sweep (which checks the same
+    constraints on every point). ParameterError naming the first that fails, with the values."""
+    entry = entry_for(model)
+    values = {n: getattr(model, n) for n in entry.parameters if getattr(model, n, None) is not None}
+    for name, value in values.items():
+        if not np.isfinite(value):
+            raise ParameterError(f"{name} must be a finite number (got {value!r})")
+    columns = {n: np.asarray(float(v)) for n, v in values.items()}
+    for c in entry.constraints:
+        if all(n in columns for n in c.names) and not bool(c.test(columns)):
+            got = ", ".join(f"{n}={values[n]:g}" for n in c.names)
+            raise ParameterError(f"{c.names[0]}: {c.text} must hold (got {got})")
 
 
 def discover() -> tuple[str, ...]:

@@ -35,8 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..errors import ParameterError
-from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
+from .registry import ModelEntry, Parameter, check_parameters, constraint, length_constraint, register
 
 
 @njit(cache=True)
@@ -103,20 +102,7 @@ class RosRangeModel:
     name = "ros"
 
     def __post_init__(self) -> None:
-        for key in ("max_angle", "phi_v", "resolution", "max_range"):
-            value = getattr(self, key)
-            if not np.isfinite(value):
-                raise ParameterError(f"{key} must be a finite number (got {value!r})")
-        if not 0.0 < self.max_angle <= 180.0:
-            raise ParameterError(f"max_angle must lie in (0, 180] degrees (got {self.max_angle})")
-        if not self.phi_v >= 0.0:
-            raise ParameterError(f"phi_v must be >= 0 metres (got {self.phi_v})")
-        check_length("phi_v", self.phi_v, "m")
-        if not 0.0 < self.resolution <= 0.5:
-            raise ParameterError(f"resolution must lie in (0, 0.5] metres per cell (got {self.resolution})")
-        if not self.max_range > 0.0:
-            raise ParameterError(f"max_range must be > 0 cells (got {self.max_range})")
-        check_length("max_range", self.max_range)
+        check_parameters(self)  # the entry's constraints: written once, below
 
     @property
     def cone_deg(self) -> float:

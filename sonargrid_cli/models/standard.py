@@ -7,9 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..errors import ParameterError
 from .evaluate import evaluate
-from .registry import ModelEntry, Parameter, check_length, constraint, length_constraint, register
+from .registry import ModelEntry, Parameter, check_parameters, constraint, length_constraint, register
 
 
 @njit(cache=True)
@@ -70,20 +69,7 @@ class StandardModel:
     name = "standard"
 
     def __post_init__(self) -> None:
-        for key in ("beta", "tolerance", "max_occupied", "max_range"):
-            value = getattr(self, key)
-            if not np.isfinite(value):
-                raise ParameterError(f"{key} must be a finite number (got {value!r})")
-        if not 0.0 < self.beta <= 180.0:
-            raise ParameterError(f"beta must lie in (0, 180] degrees (got {self.beta})")
-        if not self.tolerance > 0.0:
-            raise ParameterError(f"tolerance must be > 0 cells (got {self.tolerance})")
-        check_length("tolerance", self.tolerance)
-        if not 0.0 < self.max_occupied < 1.0:
-            raise ParameterError(f"max_occupied must lie in (0, 1) (got {self.max_occupied})")
-        if not self.max_range > 0.0:
-            raise ParameterError(f"max_range must be > 0 cells (got {self.max_range})")
-        check_length("max_range", self.max_range)
+        check_parameters(self)  # the entry's constraints: written once, below
 
     @property
     def cone_deg(self) -> float:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -177,3 +179,34 @@ def test_runs_simulated_in_parallel_equal_those_simulated_one_by_one(tmp_path):
     assert simulate_cases(cases, tmp_path / "parallel", robot, 2, messages.append) == 0.0  # all there: nothing to do
     assert (tmp_path / "room" / "seed-4").exists() is False
     assert (tmp_path / "parallel" / "room" / "seed-4" / "world.yaml").is_file()
+
+
+def test_a_scheduler_without_the_dask_backend_is_refused_before_any_work(tmp_path):
+    result = run_cli("study", "--scheduler", "tcp://127.0.0.1:8786", "--out", tmp_path / "out")
+    assert result.exit_code == 2 and "only applies to --backend dask" in result.output
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_a_study_on_a_loopback_dask_cluster_gives_the_threads_study(tmp_path, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    drive = tmp_path / "short.yaml"
+    drive.write_text("start_pose: [1.0, 2.0, 0.0]\nsegments:\n  - {forward_mm: 1200, speed_mm_s: 300}\n")
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text("model: proposed\ngrid: {resolution: 0.1}\nparameters:\n  p4: 0.98\n  p1: '1 - p4'\n"
+                     "  p2: [0.05, 0.2]\n  p3: 0.5\n  p5: [6, 20]\n")
+    study = tmp_path / "study.yaml"
+    study.write_text(f"name: tiny\nworlds:\n  - {{world: {PAPER_RUN_DIR / 'world.yaml'}, drive: short.yaml, "
+                     f"name: room}}\nseeds: [4]\nsweep: sweep.yaml\njobs: 1\n")
+    monkeypatch.chdir(tmp_path)
+    assert run_cli("study", study, "--out", "threads", "--quiet").exit_code == 0
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        result = run_cli("study", study, "--out", "dask", "--quiet", "--backend", "dask",
+                         "--scheduler", cluster.scheduler_address)
+    assert result.exit_code == 0, result.output
+    got, want = pd.read_csv(tmp_path / "dask" / "cases.csv"), pd.read_csv(tmp_path / "threads" / "cases.csv")
+    assert set(got["case"]) == {"room/seed-4"}
+    manifest = json.loads((tmp_path / "dask" / "room" / "seed-4" / "sweep" / "manifest.json").read_text())
+    assert manifest["backend"] == "dask"  # the case's sweep ran its batches on the cluster
+    pd.testing.assert_frame_equal(got, want)

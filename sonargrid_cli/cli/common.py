@@ -117,3 +117,13 @@ class FiniteFloat(click.FloatRange):
         if not math.isfinite(number):
             self.fail(f"{value!r} is not a finite number", param, ctx)
         return number
+
+
+def scheduler_option(ctx, param, value):
+    """``--scheduler``'s check (``sweep`` and ``study``): a dask address, ``tcp://HOST:PORT``."""
+    from ..sweep.config import check_scheduler
+
+    try:
+        return None if value is None else check_scheduler(value)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), ctx=ctx, param=param) from None

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from ..resources import CONFIGS_DIR
-from .common import one_line_errors
+from .common import one_line_errors, scheduler_option
 
 DEFAULT_STUDY = CONFIGS_DIR / "study.yaml"
 EXIT_INTERRUPTED = 130
@@ -18,10 +18,17 @@ EXIT_INTERRUPTED = 130
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path),
               help="Study directory (default: runs/<name>).")
 @click.option("--jobs", "-j", type=click.IntRange(min=1, max=1024), help="Worker processes per sweep.")
+@click.option("--backend", type=click.Choice(["threads", "loky", "dask"]),
+              help="Where each case's sweep runs its batches: threads in this process, loky worker processes, "
+                   "or a dask cluster (default: the sweep config's, else threads). The runs are simulated "
+                   "on this machine's cores.")
+@click.option("--scheduler", metavar="tcp://HOST:PORT", callback=scheduler_option,
+              help="dask.distributed scheduler (with --backend dask; default: a local cluster). The study "
+                   "directory must be on a file system every worker reads, as for a sweep.")
 @click.option("--new", is_flag=True, help="Start the study over, deleting its earlier runs.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bars (the per-case lines stay).")
 @one_line_errors
-def study(config, out, jobs, new, quiet):
+def study(config, out, jobs, backend, scheduler, new, quiet):
     """Simulate, sweep and judge every world and seed of a study (CONFIG, default configs/study.yaml).
 
     For each world (with its drive) and seed: two simulated runs, the study's sweep
@@ -37,13 +44,17 @@ def study(config, out, jobs, new, quiet):
       sonargrid study                      # 5 worlds x 3 seeds, the paper's sweep in each
       sonargrid study configs/study.yaml --out runs/study --jobs 2
       sonargrid study configs/study-peers.yaml   # every model x fusion rule in every world
+      sonargrid study --backend dask --scheduler tcp://10.0.0.5:8786   # the cases' batches on a cluster
     """
     from ..study import load_study, run_study
     from ..study.write import write_study
 
+    if scheduler is not None and backend != "dask":
+        raise click.BadParameter("only applies to --backend dask", param_hint="--scheduler")
     cfg = load_study(config or DEFAULT_STUDY)
     try:
-        outcome = run_study(cfg, out, jobs, new, progress=not quiet, echo=lambda m: click.echo(m, err=True))
+        outcome = run_study(cfg, out, jobs, new, progress=not quiet, echo=lambda m: click.echo(m, err=True),
+                            backend=backend, scheduler=scheduler)
     except KeyboardInterrupt:
         click.echo("interrupted: run the same command again to finish the study", err=True)
         raise SystemExit(EXIT_INTERRUPTED) from None

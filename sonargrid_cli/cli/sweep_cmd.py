@@ -10,7 +10,7 @@ import click
 
 from .. import _early_sigterm
 from ..resources import CONFIGS_DIR
-from .common import one_line_errors
+from .common import one_line_errors, scheduler_option
 
 DEFAULT_CONFIG = CONFIGS_DIR / "paper.yaml"
 EXIT_SOME_FAILED = 3
@@ -25,15 +25,6 @@ def _jobs(ctx, param, value):
     if value is not None and value > MAX_JOBS:
         raise click.BadParameter(f"{value} workers is more than {MAX_JOBS}", ctx=ctx, param=param)
     return value
-
-
-def _scheduler(ctx, param, value):
-    from ..sweep.config import check_scheduler
-
-    try:
-        return None if value is None else check_scheduler(value)
-    except ValueError as exc:
-        raise click.BadParameter(str(exc), ctx=ctx, param=param) from None
 
 
 def _raise_interrupt(signum, frame):
@@ -66,7 +57,7 @@ def _sigterm_from_the_start():
 @click.option("--backend", type=click.Choice(["threads", "loky", "dask"]),
               help="threads in this process, loky worker processes, or a dask cluster (default: the config's, "
                    "else threads).")
-@click.option("--scheduler", metavar="tcp://HOST:PORT", callback=_scheduler,
+@click.option("--scheduler", metavar="tcp://HOST:PORT", callback=scheduler_option,
               help="dask.distributed scheduler to run on (with --backend dask; default: a local cluster).")
 @click.option("--save-maps", is_flag=True, help="Keep every posterior map in maps.npy (float32, points x ny x nx).")
 @click.option("--new", is_flag=True, help="Start the run over, deleting its earlier results.")

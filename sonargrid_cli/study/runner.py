@@ -190,8 +190,12 @@ def sweep_config_for(template: Path, case_dir: Path, case: StudyCase):
 
 
 def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int | None = None,
-              new: bool = False, progress: bool = True, echo=print) -> StudyOutcome:
-    """Simulate, sweep and judge every case of ``config``; returns the rows and the table."""
+              new: bool = False, progress: bool = True, echo=print, backend: str | None = None,
+              scheduler: str | None = None) -> StudyOutcome:
+    """Simulate, sweep and judge every case of ``config``; returns the rows and the table.
+
+    Each case's sweep runs on ``backend`` (and ``scheduler``), as ``sonargrid sweep`` does:
+    on a dask cluster the batches of the case spread over its workers."""
     from ..sweep import run_sweep
 
     started = time.perf_counter()
@@ -217,7 +221,7 @@ def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int 
         echo(f"[{i}/{len(cases)}] {case.label}: sweep ({elapsed:.0f} s so far{eta})")
         case_started = time.perf_counter()
         sweep = sweep_config_for(config.sweep, case_dir, case)
-        outcome = run_sweep(sweep, case_dir / "sweep", jobs or config.jobs, progress=progress)
+        outcome = run_sweep(sweep, case_dir / "sweep", jobs or config.jobs, backend, scheduler, progress=progress)
         if outcome.n_computed:
             _record_seconds(out_dir, case.label, time.perf_counter() - case_started)
         if outcome.interrupted:

@@ -251,3 +251,36 @@ def test_interleaved_parts_are_the_maps_of_even_and_odd_firing_cycles():
         np.testing.assert_allclose(em.part_posterior(part), expected, atol=1e-9)
     whole = build_map(build_table(readings, GRID, 25.0, 1.0), model)
     np.testing.assert_allclose(em.posterior(), whole.posterior(), atol=1e-12)
+
+
+def test_map_switches_any_rules_option_and_refuses_one_it_lacks(tmp_path):
+    """`--option NAME` reaches the rule as the registry lists its options (here ros-layer's
+    clear_on_max_reading, on a log of no-echo readings: the map differs, and equals the rule's own build)."""
+    from sonargrid_cli.fusion import rules
+    from sonargrid_cli.logs import read_log
+    from sonargrid_cli.mapping import grid_for_log, model_for_log
+
+    from .synthetic import room_log
+
+    room = read_log(room_log(tmp_path / "room.sonarlog", 30, seed=3))
+    frame = room.frame.copy()
+    frame.loc[frame.index[::3], "range_mm"] = room.header["max_range_mm"]  # a third: no echo
+    log = tmp_path / "a.sonarlog"
+    write_log(log, room.header, frame)
+    out = {}
+    for name, extra in (("plain", []), ("clear", ["--option", "clear_on_max_reading"])):
+        result = CliRunner().invoke(main, ["map", str(log), "--model", "ros", "--fusion", "ros-layer",
+                                           "--max-range-policy", "free", "--npy", str(tmp_path / f"{name}.npy"),
+                                           *extra])
+        assert result.exit_code == 0, result.output
+        out[name] = np.load(tmp_path / f"{name}.npy")
+    assert "ros-layer+clear_on_max_reading fusion" in result.output
+    sonar_log = read_log(log)
+    grid = grid_for_log(sonar_log, 0.1, None, None)
+    model = model_for_log("ros", {}, sonar_log, 0.1)
+    table = build_table(sensor_readings(sonar_log), grid, model.cone_deg, model.region1_halfwidth, "free")
+    want = rules.get("ros-layer").build(table, model, clear_on_max_reading=True).posterior()
+    np.testing.assert_array_equal(out["clear"], want)
+    assert not np.array_equal(out["clear"], out["plain"])
+    bad = CliRunner().invoke(main, ["map", str(log), "--option", "gro"])  # bayes has none
+    one_line_error(bad, "fusion 'bayes' has no option 'gro' (it has none)", code=2)

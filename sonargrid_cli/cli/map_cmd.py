@@ -13,6 +13,7 @@ from ..geometry.grid import MAX_COORDINATE_M
 from ..logs import SonarLog, read_log
 from ..mapping import grid_for_log, header_used_sonars, map_log, model_for_log, select_readings
 from ..fusion import RULES
+from ..fusion.rules import label
 from ..models import MODELS
 from .common import FiniteFloat, one_line_errors, parse_pair
 
@@ -52,7 +53,10 @@ def _parse_sonars(value: str | None):
                    + "; ".join(e.help() for e in MODELS.values()) + ".")
 @click.option("--fusion", type=click.Choice(sorted(RULES)), default="bayes", show_default=True,
               help="Fusion rule: " + "; ".join(f"{r.name} ({r.title})" for r in RULES.values()) + ".")
-@click.option("--gro", is_flag=True, help="With --fusion himm: apply HIMM's growth-rate operator.")
+@click.option("--option", "rule_options", multiple=True, metavar="NAME",
+              help="Switch on an option of the fusion rule (repeatable): "
+                   + "; ".join(f"{r.name}: {', '.join(r.options)}" for r in RULES.values() if r.options) + ".")
+@click.option("--gro", is_flag=True, help="With --fusion himm: apply HIMM's growth-rate operator (--option gro).")
 @click.option("--resolution", type=FiniteFloat(min=0, min_open=True), default=0.1, show_default=True, help="Cell size, metres.")
 @click.option("--size", metavar="NXxNY", help="Grid size in cells, e.g. 100x100 (default: fitted to the log).")
 @click.option("--origin", metavar="X0,Y0", help="Lower-left corner of the grid, metres (default: centred).")
@@ -67,7 +71,7 @@ def _parse_sonars(value: str | None):
                    "occupied where p >= 0.65, free where p <= 0.25), in the log's frame.")
 @click.option("--force", is_flag=True, help="Overwrite --npy, --png and --ros-map (its .yaml and .pgm) if they exist.")
 @one_line_errors
-def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars, max_range_policy, npy, png,
+def map_command(log, model, sets, fusion, rule_options, gro, resolution, size, origin, sonars, max_range_policy, npy, png,
                 ros_map, force):
     """Build one evidence-grid map of LOG with a sensor model.
 
@@ -78,7 +82,13 @@ def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars,
     params = _parse_sets(sets)
     if gro and fusion != "himm":
         raise click.BadParameter(f"only applies to --fusion himm (fusion is {fusion})", param_hint="--gro")
-    options = {"gro": True} if gro else {}
+    known = RULES[fusion].options
+    for name in rule_options:
+        if name not in known:
+            raise click.BadParameter(f"fusion {fusion!r} has no option {name!r}"
+                                     f" ({'its options: ' + ', '.join(known) if known else 'it has none'})",
+                                     param_hint="--option")
+    options = {name: True for name in (*rule_options, *(["gro"] if gro else []))}
     size = parse_pair(size, "x", int, "--size")
     origin = parse_pair(origin, ",", float, "--origin")
     sonar_list = _parse_sonars(sonars)
@@ -125,7 +135,7 @@ def map_command(log, model, sets, fusion, gro, resolution, size, origin, sonars,
     result = map_log(sonar_log, model_obj, grid, max_range_policy, fusion, **options)
     posterior = result.posterior
     described = ", ".join(f"{k}={v:g}" for k, v in zip(MODELS[model].parameters, model_obj.params()))
-    rule = fusion + ("+gro" if gro else "")
+    rule = label(fusion, options)
     measures = "".join(f", {k} {v:.6g}" for k, v in result.evidence.measures().items())
     click.echo(f"{log}: {len(sonar_log)} readings, grid {grid.nx}x{grid.ny} at {grid.resolution:g} m, "
                f"{model} model ({described}), {rule} fusion; known cells {int(np.sum(posterior != 0.5))}"

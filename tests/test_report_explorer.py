@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 from sonargrid_cli import api
+from sonargrid_cli.render import thumbnails as thumbs
 from sonargrid_cli.report import explorer
 
 from .cdp import Browser
@@ -29,28 +30,28 @@ def test_sprite_sheet_holds_every_map_north_up_in_the_report_colours():
     maps = rng.uniform(0, 1, (5, 3, 4))
     maps[:, 0, 0] = 0.5  # unknown
     maps[:, 0, 1], maps[:, 0, 2] = 0.0, 1.0
-    png, columns = explorer.sprite_sheet(explorer.thumbnails(maps))
+    png, columns = explorer.sprite_sheet(thumbs.thumbnails(maps))
     image = Image.open(io.BytesIO(png))
     assert image.mode == "P" and columns == 2 and image.size == (2 * 4, 3 * 3)
     sheet, colours = np.asarray(image), _palette_rgb(image)
     for i in range(5):
         r, c = divmod(i, columns)
         tile = sheet[r * 3:(r + 1) * 3, c * 4:(c + 1) * 4][::-1]  # drawn north up: flip back
-        np.testing.assert_array_equal(tile, np.rint(maps[i] * (explorer.LEVELS - 1)))
+        np.testing.assert_array_equal(tile, np.rint(maps[i] * (thumbs.LEVELS - 1)))
         assert tuple(colours[tile[0, 0]]) == (255, 255, 255)  # 0.5 is white
         blue, red = colours[tile[0, 1]], colours[tile[0, 2]]
         assert blue[2] > 200 > blue[0] and red[0] > 200 > red[2]  # empty blue, occupied red
 
 
 def test_large_maps_are_reduced_keeping_thin_walls_and_corridors():
-    side = 4 * explorer.THUMB_CELLS - 2  # blocks of 4 x 4 cells, the last partly padding
+    side = 4 * thumbs.THUMB_CELLS - 2  # blocks of 4 x 4 cells, the last partly padding
     maps = np.full((2, side, side - 5), 0.5)
     maps[0, 9, :] = 0.97  # a one-cell wall along row 9
     maps[1, :, 13] = 0.0  # a one-cell free corridor along column 13
     maps[1, 0, 12] = 0.6  # in the corridor's first block, less certain: the corridor wins
-    tiles = explorer.thumbnails(maps)
-    assert tiles.shape == (2, explorer.THUMB_CELLS, explorer.THUMB_CELLS - 1)
-    unknown, levels = explorer.LEVELS // 2, explorer.LEVELS - 1
+    tiles = thumbs.thumbnails(maps)
+    assert tiles.shape == (2, thumbs.THUMB_CELLS, thumbs.THUMB_CELLS - 1)
+    unknown, levels = thumbs.LEVELS // 2, thumbs.LEVELS - 1
     np.testing.assert_array_equal(tiles[0, 2], round(0.97 * levels))  # row 9 lies in block row 2
     assert (np.delete(tiles[0], 2, axis=0) == unknown).all()
     np.testing.assert_array_equal(tiles[1][:, 3], 0)  # column 13 lies in block column 3
@@ -79,7 +80,7 @@ def test_data_has_measures_truths_and_parameters_with_their_direction():
 
 @pytest.fixture(scope="module")
 def explored(tmp_path_factory):
-    """A 4-point sweep (maps not kept: the report rebuilds them) and its report."""
+    """A 4-point sweep (maps not kept; their thumbnails are, in thumbs.npy) and its report."""
     d = tmp_path_factory.mktemp("explorer")
     room_log(d / "a.sonarlog", 60, seed=1, true_poses=True)
     room_log(d / "b.sonarlog", 60, seed=2, true_poses=True)
@@ -100,7 +101,7 @@ def test_the_page_carries_every_map_and_the_summary_says_where(explored):
     assert payload["points"] == run.results["point"].tolist()
     sheet = Image.open(io.BytesIO(base64.b64decode(payload["sprite"].split(",", 1)[1])))
     np.testing.assert_array_equal(np.asarray(sheet)[:payload["ny"], :payload["nx"]][::-1],
-                                  explorer.quantise(run.map(payload["points"][0])))
+                                  thumbs.quantise(run.map(payload["points"][0])))
     assert "5b. Explorer" in (outcome.out_dir / "summary.md").read_text()
     assert "http" not in html.replace("http://www.w3.org/2000/svg", "")  # nothing to fetch
 
@@ -146,7 +147,39 @@ def test_a_click_shows_that_point_s_map_and_parameters(explored, tmp_path):
     grid = run.grid
     assert nx == grid.nx and len(cells) == grid.nx * grid.ny
     sprite_colours = np.asarray(explorer._palette()).reshape(-1, 3)
-    expected = sprite_colours[explorer.quantise(run.map(target))[::-1]].reshape(-1, 3)
+    expected = sprite_colours[thumbs.quantise(run.map(target))[::-1]].reshape(-1, 3)
     np.testing.assert_array_equal(np.asarray(cells), expected)
     assert [int(p) for p in picked] == [pick, best]
     assert urls <= {"file", "data"}, urls  # nothing from the network
+
+
+def test_a_sweep_keeps_every_maps_thumbnail_and_the_explorer_uses_them(tmp_path):
+    """thumbs.npy holds what the explorer would draw of each map (the rebuilt map's thumbnail);
+    the explorer then builds no map, and without the file it rebuilds the same tiles."""
+    from sonargrid_cli.report.explorer import kept_thumbnails, tiles_of
+    from sonargrid_cli.report.run import open_run
+
+    room_log(tmp_path / "a.sonarlog", 40, seed=1, true_poses=True)
+    room_log(tmp_path / "b.sonarlog", 40, seed=2, true_poses=True)
+    (tmp_path / "room.yaml").write_text(ROOM_WORLD)
+    (tmp_path / "sweep.yaml").write_text(CONFIG)
+    api.sweep(tmp_path / "sweep.yaml", tmp_path / "run", save_maps=True)
+    kept = np.load(tmp_path / "run" / "thumbs.npy")
+    saved = np.load(tmp_path / "run" / "maps.npy")
+    assert kept.dtype == np.uint8 and len(kept) == len(saved) >= 4
+    np.testing.assert_array_equal(kept, thumbs.thumbnails(saved))  # float32 maps: the same levels
+    run = open_run(tmp_path / "run")
+    points = run.ok["point"].to_numpy()
+
+    def no_maps(p):
+        raise AssertionError(f"asked to build maps {p}")
+
+    np.testing.assert_array_equal(tiles_of(points, no_maps, kept_thumbnails(run)), kept[points])
+    partly = kept_thumbnails(run).copy()
+    partly[points[1]] = thumbs.NOT_BUILT  # a point the sweep did not keep: only it is built
+    asked = []
+    tiles = tiles_of(points, lambda p: asked.append(list(p)) or saved[p], partly)
+    assert asked == [[points[1]]]
+    np.testing.assert_array_equal(tiles, kept[points])
+    (tmp_path / "run" / "thumbs.npy").unlink()
+    assert kept_thumbnails(open_run(tmp_path / "run")) is None

@@ -37,8 +37,8 @@ def test_batched_rows_equal_the_per_set_rows_on_every_column(tmp_path, fusion):
     extents = [(inputs.points.at[i, "p5"], inputs.points.at[i, "p3"]) for i in order]
     assert extents == sorted(extents, key=lambda e: (-e[0], e[1]))
     task = _task(tmp_path, tuple(inputs.tables), inputs, config, order)
-    rows, maps = run_task(task)
-    ref_rows, ref_maps = run_task(task, batch=False)
+    rows, maps, _ = run_task(task)
+    ref_rows, ref_maps, _ = run_task(task, batch=False)
     got, want = pd.DataFrame(rows), pd.DataFrame(ref_rows)
     assert list(got.columns) == list(want.columns) and len(got) == 24
     assert got["error"].isna().all() and set(got["fusion"]) == {fusion}

@@ -214,14 +214,14 @@ def test_resume_after_kill_loses_and_duplicates_nothing(tmp_path, finished, sig,
     cfg_path = make_config(tmp_path, p5="[6, 8, 10, 15, 20, 25, 30, 40]", p2="[0.05, 0.1, 0.15]", steps=400)
     out = tmp_path / "run"
     proc = _sweep_process(cfg_path, out, "--backend", backend)
-    _wait_for_chunks(out, 3, proc)
+    _wait_for_chunks(out, 1, proc)  # the first of 48 chunks: early, so that a loaded machine still kills mid-run
     os.killpg(proc.pid, sig)
     proc.wait(timeout=60)
-    if sig == signal.SIGINT:
-        assert proc.returncode == 130, proc.output()
     partial = {int(p) for c in (out / "chunks").glob("chunk-*.parquet")
                for p in pd.read_parquet(c)["point"]}
     assert 0 < len(partial) < 96, "the kill came too late to test a resume"
+    if sig == signal.SIGINT:
+        assert proc.returncode == 130, proc.output()
     proc = _sweep_process(cfg_path, out)
     assert proc.wait(timeout=300) == 0, proc.output()
     frame = pd.read_parquet(out / "results.parquet")

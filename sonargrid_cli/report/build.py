@@ -22,7 +22,7 @@ from ..errors import InputError, ParameterError, SonargridError
 from ..metrics import map_score, split_truth
 from . import figures_models, figures_sweep
 from .document import Document, Figure, Pre, Section, Table, Text
-from .explorer import explorer_section
+from .explorer import explorer_section, kept_thumbnails
 from .html import render_html
 from .markdown import render_markdown
 from .peers import combinations, peers_section
@@ -454,7 +454,7 @@ class _Builder:
         if self.run.ok.empty:
             return None
         try:
-            return explorer_section(self.run, RunResults(self.run, self.source).maps)
+            return explorer_section(self.run, RunResults(self.run, self.source).maps, kept_thumbnails(self.run))
         except SonargridError as exc:
             return Section("explorer", "5b. Explorer").add(Text(f"The maps could not be built: {exc}", "warning"))
 

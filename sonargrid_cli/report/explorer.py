@@ -28,19 +28,14 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
+from ..render.thumbnails import LEVELS, MAX_KEPT, NOT_BUILT, thumbnails
 from .document import Html, Section, Text
 from .run import PARAMETER_LABELS, Run
 
-#: Quantisation levels of the thumbnails: odd, so that 0.5 is a level of its own.
-LEVELS = 33
 #: Columns that are no property of a map (or the same for every map of a run).
 SKIPPED = ("point", "build_ms", "error")
 #: Significant digits of the columns' values on the page.
 DIGITS = 4
-#: Thumbnails are at most this many cells a side (larger grids are reduced by blocks).
-THUMB_CELLS = 128
-#: More maps than this are not embedded (the page would pass 10 MB).
-MAX_MAPS = 5000
 #: Maps asked for at a time.
 CHUNK = 256
 
@@ -54,28 +49,6 @@ def _palette() -> list[int]:
     rgb = colormaps[MAP_CMAP](np.linspace(0.0, 1.0, LEVELS))[:, :3]
     rgb[LEVELS // 2] = 1.0  # unknown: white exactly
     return [int(round(255 * c)) for c in rgb.reshape(-1)]
-
-
-def quantise(maps: np.ndarray) -> np.ndarray:
-    """Posterior maps in [0, 1] as palette indices 0..LEVELS-1 (uint8); 0.5 is LEVELS // 2."""
-    return np.clip(np.rint(np.asarray(maps, dtype=float) * (LEVELS - 1)), 0, LEVELS - 1).astype(np.uint8)
-
-
-def thumbnails(maps: np.ndarray) -> np.ndarray:
-    """Maps ``(K, ny, nx)`` quantised (:func:`quantise`), and where a side exceeds
-    :data:`THUMB_CELLS`, reduced by whole blocks of cells to the block's value farthest from
-    unknown, so that a thin wall or a free corridor stays in the picture."""
-    q = quantise(maps)
-    k, ny, nx = q.shape
-    step = math.ceil(max(ny, nx) / THUMB_CELLS)
-    if step <= 1:
-        return q
-    ty, tx = math.ceil(ny / step), math.ceil(nx / step)
-    padded = np.full((k, ty * step, tx * step), LEVELS // 2, np.uint8)
-    padded[:, :ny, :nx] = q
-    blocks = padded.reshape(k, ty, step, tx, step).transpose(0, 1, 3, 2, 4).reshape(k, ty, tx, step * step)
-    far = np.abs(blocks.astype(np.int16) - LEVELS // 2).argmax(axis=-1)
-    return np.take_along_axis(blocks, far[..., None], axis=-1)[..., 0]
 
 
 def sprite_sheet(tiles: np.ndarray) -> tuple[bytes, int]:
@@ -146,21 +119,62 @@ def explorer_data(run: Run, frame: pd.DataFrame) -> dict:
     }
 
 
-def explorer_section(run: Run, maps_of: Callable[[np.ndarray], np.ndarray]) -> Section | None:
-    """The explorer over ``run``'s rows without an error; ``maps_of(points)`` gives their maps
-    (asked for :data:`CHUNK` at a time, so a large grid's stack never sits in memory whole).
+def kept_thumbnails(run: Run):
+    """The sweep's ``thumbs.npy`` (memory-mapped), or None: absent (a run of before it, or of more
+    than :data:`MAX_KEPT` points), unreadable, or not of this run's points and grid (a note says so)."""
+    path = run.dir / "thumbs.npy"
+    if not path.exists():
+        return None
+    from ..errors import InputError
+    from ..npyfile import load_npy
+    from ..render.thumbnails import thumbnail_shape
+
+    try:
+        kept = load_npy(path, mmap=True)
+    except InputError as exc:
+        run.notes.append(f"thumbs.npy is unreadable ({exc.reason}); the explorer's maps were rebuilt")
+        return None
+    grid = run.grid
+    points = int(run.results["point"].max()) + 1 if len(run.results) else 0
+    if kept.dtype != np.uint8 or kept.ndim != 3 or kept.shape[0] < points or (
+            grid is not None and kept.shape[1:] != thumbnail_shape(grid.ny, grid.nx)):
+        run.notes.append(f"thumbs.npy has shape {kept.shape}, not this run's: the explorer's maps were rebuilt")
+        return None
+    return kept
+
+
+def tiles_of(points: np.ndarray, maps_of: Callable[[np.ndarray], np.ndarray], kept=None) -> np.ndarray:
+    """The thumbnails of ``points``: the sweep's own (``kept``, its ``thumbs.npy``) where it built
+    them, the others from ``maps_of(points)`` (asked for :data:`CHUNK` at a time, so a large
+    grid's stack never sits in memory whole)."""
+    out = []
+    for i in range(0, len(points), CHUNK):
+        chunk = points[i:i + CHUNK]
+        tiles = None if kept is None else np.asarray(kept[chunk])
+        missing = np.arange(len(chunk)) if tiles is None else np.flatnonzero((tiles == NOT_BUILT).any(axis=(1, 2)))
+        if len(missing):
+            built = thumbnails(maps_of(chunk[missing]))
+            tiles = built if tiles is None else tiles.copy()
+            tiles[missing] = built
+        out.append(tiles)
+    return np.concatenate(out)
+
+
+def explorer_section(run: Run, maps_of: Callable[[np.ndarray], np.ndarray], kept=None) -> Section | None:
+    """The explorer over ``run``'s rows without an error; ``maps_of(points)`` gives the maps of
+    points whose thumbnail the sweep did not keep (``kept``: its ``thumbs.npy``, or None).
     None when no ground-free measure has a value."""
     frame = run.ok.reset_index(drop=True)
     data = explorer_data(run, frame)
     if data["x"] is None:
         return None
     s = Section("explorer", "5b. Explorer: every map of the sweep, by eye")
-    if len(frame) > MAX_MAPS:
-        s.add(Text(f"This run has {len(frame)} maps, more than the {MAX_MAPS} the explorer embeds in a page: "
+    if len(frame) > MAX_KEPT:
+        s.add(Text(f"This run has {len(frame)} maps, more than the {MAX_KEPT} the explorer embeds in a page: "
                    "open the run from Python instead (sonargrid_cli.api.open_run(RUN).map(point)).", "warning"))
         return s
     points = frame["point"].to_numpy()
-    tiles = np.concatenate([thumbnails(maps_of(points[i:i + CHUNK])) for i in range(0, len(points), CHUNK)])
+    tiles = tiles_of(points, maps_of, kept)
     png, columns = sprite_sheet(tiles)
     data.update(nx=int(tiles.shape[2]), ny=int(tiles.shape[1]), tiles=columns, canvas=CANVAS,
                 sprite="data:image/png;base64," + base64.b64encode(png).decode("ascii"))

@@ -28,6 +28,7 @@ from ..metrics import (
     split_truth,
 )
 from ..models import make_model
+from ..render.thumbnails import NOT_BUILT, thumbnail_shape, thumbnails
 from . import measures
 from .measures import MeasureContext, MeasureOptions
 
@@ -142,6 +143,7 @@ class Task:
     labels: tuple[tuple[str, str], ...] = ()  # per point: (model, fusion label)
     fusions: tuple[str, ...] = ()  # every rule label of the sweep: decides the rule-measure columns
     options: MeasureOptions = MeasureOptions()  # the measure families' options (config metrics.heldout, ...)
+    keep_thumbs: bool = False  # also return each map a's thumbnail (``render.thumbnails``) for the report
 
 
 def warm_up(models: tuple[str, ...] = (), measures: bool = True) -> int:
@@ -221,7 +223,8 @@ def forget_tables(directories) -> None:
 
 
 def run_task(task: Task, batch: bool = True):
-    """Evaluate a batch; returns (rows, maps or None). A point that fails records its error.
+    """Evaluate a batch; returns (rows, maps or None, thumbnails or None). A point that fails
+    records its error (and gets no thumbnail: ``NOT_BUILT``).
 
     ``batch=False`` evaluates every point alone (the reference for the batched rows).
     """
@@ -238,7 +241,8 @@ def run_task(task: Task, batch: bool = True):
     if batch:
         for fusion, group in _batches(items, tables["a"].grid.n_cells):
             results.update(_evaluate_batch(tables, fusion, group, truth, task.threshold, task.window, ctx))
-    rows, maps = [], []
+    rows, maps, thumbs = [], [], []
+    shape = tables["a"].grid.shape
     for point, params, model, fusion in items:
         if point in results:
             row, posterior = results[point]
@@ -248,9 +252,11 @@ def run_task(task: Task, batch: bool = True):
                **({} if row.get("error") is not None else {c.name: np.nan for c in extra}), **row}
         rows.append(row)
         if task.keep_maps:
-            shape = next(iter(tables.values())).grid.shape
             maps.append(np.full(shape, np.nan, np.float32) if posterior is None else posterior.astype(np.float32))
-    return rows, (np.stack(maps) if task.keep_maps else None)
+        if task.keep_thumbs:
+            thumbs.append(np.full(thumbnail_shape(*shape), NOT_BUILT, np.uint8) if posterior is None
+                          else thumbnails(posterior[None])[0])
+    return rows, (np.stack(maps) if task.keep_maps else None), (np.stack(thumbs) if task.keep_thumbs else None)
 
 
 def _own(params: dict) -> dict:

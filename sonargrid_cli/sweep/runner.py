@@ -19,6 +19,7 @@ import pandas as pd
 from .. import __version__, compiled_cache
 from ..fusion import rules
 from ..errors import InputError, ParameterError, SonargridError
+from ..render.thumbnails import MAX_KEPT, thumbnail_shape
 from . import chunks
 from .config import SweepConfig
 from .evaluate import Task, forget_tables, run_task, task_table_dirs, warm_names, warm_up, warm_up_tasks
@@ -272,6 +273,8 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
         done = store.done_points(checked, measures)
         pending = [int(i) for i in points.index if int(i) not in done]
         maps = store.maps(len(points), grid.shape) if save_maps else None
+        keep_thumbs = len(points) <= MAX_KEPT  # the report's explorer embeds at most these
+        thumbs = store.thumbs(len(points), thumbnail_shape(*grid.shape)) if keep_thumbs else None
     except KeyboardInterrupt:
         return _interrupted_in_preparation(store, manifest, config, started)
     except Exception as exc:  # e.g. a malformed log: say so in the manifest; the run stays resumable
@@ -289,7 +292,7 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
     point_labels = dict(zip(labels.index, zip(labels["model"], labels["fusion"])))
     tasks = [Task(table_dirs, truth_path, config.model, names, tuple(batch), tuple(values[i] for i in batch),
                   config.metrics.threshold, tuple(config.metrics.window), save_maps, build,
-                  tuple(point_labels[i] for i in batch), fusions, config.metrics.measure_options())
+                  tuple(point_labels[i] for i in batch), fusions, config.metrics.measure_options(), keep_thumbs)
              for batch in plan_tasks(batch_order(pending, points, labels), jobs, task_size)]
 
     computed = 0
@@ -304,10 +307,13 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
             results = Parallel(return_as="generator_unordered")(delayed(run_task)(t)
                                                                 for t in tasks)
             try:
-                for rows, stack in results:
+                for rows, stack, tiles in results:
                     if maps is not None:
                         maps[[r["point"] for r in rows]] = stack
                         maps.flush()
+                    if thumbs is not None:
+                        thumbs[[r["point"] for r in rows]] = tiles
+                        thumbs.flush()
                     frame = chunks.to_frame(rows)
                     measures = _record_measures(store, manifest, frame, names, measures)
                     store.write_chunk(frame)

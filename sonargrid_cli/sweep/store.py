@@ -140,6 +140,7 @@ class RunStore:
         self.tables = self.dir / "tables"
         self.truth_path = self.dir / "truth.npy"
         self.maps_path = self.dir / "maps.npy"
+        self.thumbs_path = self.dir / "thumbs.npy"
         self.manifest_path = self.dir / MANIFEST
         self.results_path = self.dir / RESULTS
         self.lock_path = self.dir / LOCK
@@ -387,18 +388,14 @@ class RunStore:
     # -------------------------------------------------------------- maps
     def maps(self, n_points: int, shape: tuple[int, int]) -> np.memmap:
         """The memory-mapped stack of maps, shape (points, ny, nx), float32; NaN until built."""
-        if not self.maps_path.exists():  # created full of NaN under a temporary name, then renamed
-            def create(tmp):
-                fresh = np.lib.format.open_memmap(tmp, mode="w+", dtype=np.float32, shape=(n_points, *shape))
-                fresh[:] = np.nan
-                fresh.flush()
-                del fresh
+        return _stack(self.maps_path, (n_points, *shape), np.float32, np.nan)
 
-            _atomic_write(self.maps_path, create)
-        maps = np.load(self.maps_path, mmap_mode="r+")
-        if maps.shape != (n_points, *shape):
-            raise InputError(self.maps_path, f"has shape {maps.shape}, expected {(n_points, *shape)}")
-        return maps
+    def thumbs(self, n_points: int, shape: tuple[int, int]) -> np.memmap:
+        """The memory-mapped stack of the maps' thumbnails (``render.thumbnails``), shape
+        (points, ty, tx), uint8; ``NOT_BUILT`` until built."""
+        from ..render.thumbnails import NOT_BUILT
+
+        return _stack(self.thumbs_path, (n_points, *shape), np.uint8, NOT_BUILT)
 
 
 def _difference(old: dict, new: dict) -> str:
@@ -418,3 +415,19 @@ def _difference(old: dict, new: dict) -> str:
         what = "logs"
     return f"this run was made with a different {what}; {advice}"
 
+
+def _stack(path: Path, shape: tuple, dtype, fill) -> np.memmap:
+    """A memory-mapped .npy stack at ``path``: created full of ``fill`` under a temporary name,
+    then renamed; an existing one of another shape is refused."""
+    if not path.exists():
+        def create(tmp):
+            fresh = np.lib.format.open_memmap(tmp, mode="w+", dtype=dtype, shape=shape)
+            fresh[:] = fill
+            fresh.flush()
+            del fresh
+
+        _atomic_write(path, create)
+    stack = np.load(path, mmap_mode="r+")
+    if stack.shape != shape:
+        raise InputError(path, f"has shape {stack.shape}, expected {shape}")
+    return stack

@@ -60,6 +60,47 @@ ODOMETRY = [(0.18, -0.02), (0.49, -0.11), (0.94, -0.25), (1.45, -0.40), (2.04, -
             (9.59, -4.39), (10.08, -4.78), (10.59, -5.14), (11.09, -5.52), (11.56, -5.94), (11.80, -6.30),
             (12.07, -6.83), (12.34, -7.18)]
 
+# The way back (t = 37 .. 57 s, one a second, then the place the robot turned round and stood
+# at t = 59 .. 65.6 s): the bag's odometry as read. It is not the way out reversed: the first
+# 4.6 m (t 37-44) run back along the out corridor (within 0.7 m and 10 deg of it: the
+# odometry's heading is SPIN_DEG short after the 142 deg turn on the spot, which is corrected
+# by turning these points about the turning place), then the robot bears right (heading
+# 130 -> 112 -> 90 deg: bends to the right where the out corridor reversed bends to the left)
+# into a side corridor that leaves the out corridor's left wall where the out leg's left
+# side sonar read 3.98 m (t = 22 s, 10.1 m along PATH, the only reading of the out leg
+# beyond 1.6 m on that side).
+RETURN = [(12.65, -6.75), (12.51, -6.31), (12.24, -5.83), (11.78, -5.26), (11.26, -4.74), (10.77, -4.19),
+          (10.30, -3.62), (9.96, -3.06), (9.69, -2.37), (9.44, -1.79), (9.10, -1.14), (8.74, -0.50),
+          (8.54, 0.06), (8.47, 0.70), (8.21, 1.39), (7.95, 2.07), (7.81, 2.64), (7.83, 3.37), (7.85, 4.05),
+          (7.87, 4.67), (7.88, 5.28), (7.73, 5.62)]
+JUNCTION_INDEX = 7  # RETURN[7] (t = 44 s): the first point in the side corridor
+PIVOT = (12.6, -7.1)  # where the robot turned round at the end of the way out (t 31-37 s)
+# the side corridor: its centre line through these RETURN points (simplified, as PATH is for the
+# way out), its walls 1.04 m left and 1.19 m right of it (the side sonars' medians on the
+# straight stretches of t 44-57 s, 0.90 and 1.05 m, plus 0.136 m), closed SIDE_END_M beyond the
+# place the robot stopped (the front sonars read 1.5-1.7 m at t = 57 s, 0.35 m before it)
+SIDE_KEYS = [7, 11, 15, 20, 21]
+SIDE_LEFT_M, SIDE_RIGHT_M = 1.04, 1.19
+SIDE_END_M = 1.3
+END_STAND_S = 3.0
+END_HEADING_DEG = -83.5  # the bag's heading (odometry) while it stands at the end
+# The side corridor's junction: the odometry (corrected by spin_deg) puts the way back's
+# junction where the out leg's left sonar read 3.98 m (t = 22 s), but leaving the out corridor
+# 15 deg off its direction, which would open the out corridor's left wall over 5 m where the
+# out leg's left sonar reads the wall (0.8-1.3 m, t 15-21 s). Turned -75 deg about the
+# junction, the side corridor leaves at right angles and the opening is 2.3 m long, as that
+# sonar shows (one reading beyond 1.6 m): the odometry's heading is taken as wrong at the
+# junction (the one place where the bag's readings and its odometry disagree).
+JUNCTION_TURN_DEG = -75.0
+# Walls the bag's sonar 5 (-30 deg, 55-65 deg off the wall's normal) does not hear while the
+# sonars at -50 and -90 deg read the same wall beside the robot, and the same sonar hears the
+# other stretches of that side at the same incidence: t 8-10 s (the right wall 2.6-4.1 m along
+# PATH) and the end, standing (the side corridor's wall on the robot's right, 0.8-3.0 m ahead).
+# Smooth there: SMOOTH_MATERIAL, no diffuse scattering (sonar-physics.md section 4's paint).
+SMOOTH_OUT_RIGHT = (2.6, 4.1)  # metres along PATH, right wall
+SMOOTH_SIDE_END = (0.8, 3.0)  # metres back from the place the robot stood at the end, the wall on its right
+SMOOTH_MATERIAL = "paint"  # the bag stands still facing back the way it came, t 62.5-65.6 s (straight readings)
+
 #: The fitted material (fit_corridor_real.py): every wall of the world.
 MATERIAL = {"reflectivity": 1.0, "roughness_mm": 0.2, "diffuse_db": -10.0, "edge_db": -15.0}
 
@@ -70,9 +111,11 @@ def _unit(a, b):
     return dx / n, dy / n
 
 
-def _offset(path, d):
+def _offset(path, d, behind=None, beyond=None):
     """The polyline ``path`` moved ``d`` to its left (negative: right), mitred at the bends,
-    the ends extended START_BEHIND_M back and END_BEYOND_M on."""
+    the ends extended ``behind`` back and ``beyond`` on (default START_BEHIND_M, END_BEYOND_M)."""
+    behind = START_BEHIND_M if behind is None else behind
+    beyond = END_BEYOND_M if beyond is None else beyond
     dirs = [_unit(a, b) for a, b in zip(path, path[1:])]
     normals = [(-uy, ux) for ux, uy in dirs]
     pts = []
@@ -80,11 +123,11 @@ def _offset(path, d):
         if i == 0:
             nx, ny = normals[0]
             ux, uy = dirs[0]
-            pts.append((p[0] + d * nx - START_BEHIND_M * ux, p[1] + d * ny - START_BEHIND_M * uy))
+            pts.append((p[0] + d * nx - behind * ux, p[1] + d * ny - behind * uy))
         elif i == len(path) - 1:
             nx, ny = normals[-1]
             ux, uy = dirs[-1]
-            pts.append((p[0] + d * nx + END_BEYOND_M * ux, p[1] + d * ny + END_BEYOND_M * uy))
+            pts.append((p[0] + d * nx + beyond * ux, p[1] + d * ny + beyond * uy))
         else:
             n1, n2 = normals[i - 1], normals[i]
             bx, by = n1[0] + n2[0], n1[1] + n2[1]
@@ -106,73 +149,144 @@ def _along(path, s):
     raise ValueError("beyond the path")
 
 
-def _segments_of(poly):
-    return [(poly[i], poly[i + 1]) for i in range(len(poly) - 1)]
+def _rotate(points, centre, deg):
+    c, sn = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    return [(centre[0] + c * (x - centre[0]) - sn * (y - centre[1]),
+             centre[1] + sn * (x - centre[0]) + c * (y - centre[1])) for x, y in points]
 
 
-def _split_with_doors(wall_poly, side, path):
-    """The side wall as a polyline with door recesses cut into it."""
-    d = LEFT_M if side == "left" else -RIGHT_M
-    sgn = 1.0 if side == "left" else -1.0
-    cuts = []
-    for door_side, s in DOORS:
-        if door_side != side:
-            continue
-        c, u, n = _along(path, s)
-        # the recess's four corners: on the wall line, then DOOR_D deeper
+def _heading(a, b):
+    return math.degrees(math.atan2(b[1] - a[1], b[0] - a[0]))
+
+
+def spin_deg() -> float:
+    """The odometry's heading error after the turn on the spot: the mean difference between the
+    out corridor's reversed direction and the way back's direction over t = 38 .. 44 s (RETURN[1:8]),
+    while the robot drives back along the out corridor."""
+    out_back = _heading(PATH[4], PATH[3])  # the out corridor's stretch from 9.4 to 11.6 m, reversed
+    back = _heading(RETURN[1], RETURN[JUNCTION_INDEX])
+    return math.remainder(out_back - back, 360.0)
+
+
+def way_back(junction_turn_deg: float = 0.0):
+    """RETURN corrected: turned SPIN about PIVOT; the side corridor's part (from RETURN[JUNCTION_INDEX])
+    turned ``junction_turn_deg`` more about the junction point (0: the odometry as read)."""
+    pts = _rotate(RETURN, PIVOT, spin_deg())
+    j = JUNCTION_INDEX
+    return pts[:j] + _rotate(pts[j:], pts[j], junction_turn_deg)
+
+
+def _door_boxes():
+    """The door recesses as rectangles (shapely), reaching 1 cm into the corridor."""
+    from shapely.geometry import Polygon
+    boxes = []
+    for side, s in DOORS:
+        d = LEFT_M if side == "left" else -RIGHT_M
+        sgn = 1.0 if side == "left" else -1.0
+        c, u, n = _along(PATH, s)
+
         def at(t, depth):
             return (c[0] + t * u[0] + (d + sgn * depth) * n[0], c[1] + t * u[1] + (d + sgn * depth) * n[1])
-        cuts.append((s, [at(-DOOR_W / 2, 0), at(-DOOR_W / 2, DOOR_D), at(DOOR_W / 2, DOOR_D), at(DOOR_W / 2, 0)]))
-    return cuts
+        boxes.append(Polygon([at(-DOOR_W / 2, -0.01), at(-DOOR_W / 2, DOOR_D), at(DOOR_W / 2, DOOR_D),
+                              at(DOOR_W / 2, -0.01)]))
+    return boxes
 
 
-def build(material: dict):
-    left = _offset(PATH, LEFT_M)
-    right = _offset(PATH, -RIGHT_M)
+def _zone(path, s0, s1, side):
+    """A band beside ``path`` from ``s0`` to ``s1`` along it, on its left (side 1) or right (-1),
+    from 0.3 to 1.6 m off it: the walls inside it get SMOOTH_MATERIAL."""
+    from shapely.geometry import Polygon
+    n = max(2, int((s1 - s0) / 0.05) + 1)
+    near, far = [], []
+    for i in range(n):
+        c, u, nrm = _along(path, s0 + (s1 - s0) * i / (n - 1))
+        near.append((c[0] + side * 0.3 * nrm[0], c[1] + side * 0.3 * nrm[1]))
+        far.append((c[0] + side * 1.6 * nrm[0], c[1] + side * 1.6 * nrm[1]))
+    return Polygon(near + list(reversed(far)))
+
+
+def build(junction_turn_deg: float = JUNCTION_TURN_DEG):
+    """The walls: the boundary of the free space, the out corridor, its door recesses and the side
+    corridor of the way back (shapely's union), as (kind, polyline) with kind "door" or "wall"."""
+    from shapely.geometry import LineString, Point, Polygon
+    from shapely.ops import unary_union
+    out = Polygon(_offset(PATH, LEFT_M) + list(reversed(_offset(PATH, -RIGHT_M))))
+    back = way_back(junction_turn_deg)
+    j = JUNCTION_INDEX
+    # the side corridor starts on the out corridor's centre line, where the way back leaves it
+    jx, jy = back[j]
+    best = None
+    for a, b in zip(PATH, PATH[1:]):
+        ux, uy = _unit(a, b)
+        t = max(0.0, min(math.dist(a, b), (jx - a[0]) * ux + (jy - a[1]) * uy))
+        q = (a[0] + t * ux, a[1] + t * uy)
+        if best is None or math.dist(q, back[j]) < math.dist(best, back[j]):
+            best = q
+    side_path = [best] + [back[k] for k in SIDE_KEYS]
+    side = Polygon(_offset(side_path, SIDE_LEFT_M, behind=0.0, beyond=SIDE_END_M)
+                   + list(reversed(_offset(side_path, -SIDE_RIGHT_M, behind=0.0, beyond=SIDE_END_M))))
+    boxes = _door_boxes()
+    free = unary_union([out, side] + boxes).simplify(1e-4)
+    if free.geom_type != "Polygon":
+        raise SystemExit(f"the free space is not one polygon: {free.geom_type}")
+    zones = [_zone(PATH, *SMOOTH_OUT_RIGHT, -1.0)]
+    length = sum(math.dist(a, b) for a, b in zip(side_path, side_path[1:]))
+    zones.append(_zone(side_path, length - SMOOTH_SIDE_END[1], length - SMOOTH_SIDE_END[0], 1.0))
     walls = []
-    for side, poly in (("left", left), ("right", right)):
-        cuts = _split_with_doors(poly, side, PATH)
-        # walk the wall polyline, breaking it at each recess (recesses sit on straight stretches)
-        pieces, current = [], [poly[0]]
-        seg_index = 0
-        for s, corners in sorted(cuts):
-            a, b = corners[0], corners[3]
-            # advance along the wall until the segment that holds the recess
-            while True:
-                p, q = poly[seg_index], poly[seg_index + 1]
-                ux, uy = _unit(p, q)
-                ta = (a[0] - p[0]) * ux + (a[1] - p[1]) * uy
-                L = math.dist(p, q)
-                if ta < L:
-                    break
-                current.append(q)
-                seg_index += 1
-            current.append(a)
-            pieces.append(current)
-            walls.append(("door", corners))
-            current = [b]
-        current.extend(poly[seg_index + 1:])
-        pieces.append(current)
-        walls.extend(("wall", piece) for piece in pieces)
-    walls.append(("wall", [right[-1], left[-1]]))  # the end
-    walls.append(("wall", [left[0], right[0]]))  # behind the start
-    return walls
+    for ring in [free.exterior] + list(free.interiors):
+        ring_pts = list(ring.coords)[:-1]
+        pts, kinds = [], []
+        for a, b in zip(ring_pts, ring_pts[1:] + ring_pts[:1]):
+            seg = LineString([a, b])
+            cuts = {0.0, seg.length}
+            for zone in zones:
+                x = seg.intersection(zone.exterior)
+                for g in getattr(x, "geoms", [x]):
+                    if not g.is_empty:
+                        for c in g.coords:
+                            cuts.add(seg.project(Point(c)))
+            cuts = sorted(c for c in cuts if 0 <= c <= seg.length)
+            for t0, t1 in zip(cuts, cuts[1:]):
+                if t1 - t0 < 1e-3:
+                    continue
+                q0, q1 = seg.interpolate(t0), seg.interpolate(t1)
+                mid = Point((q0.x + q1.x) / 2, (q0.y + q1.y) / 2)
+                if any(box.exterior.distance(mid) < 1e-6 for box in boxes):
+                    kind = "door"
+                elif any(zone.contains(mid) for zone in zones):
+                    kind = "smooth"
+                else:
+                    kind = "wall"
+                pts.append((q0.x, q0.y))
+                kinds.append(kind)
+        k0 = next((i for i in range(len(kinds)) if kinds[i] != kinds[i - 1]), 0)
+        order = list(range(k0, len(pts))) + list(range(k0))
+        run_kind, run = kinds[order[0]], [pts[order[0]]]
+        for i in order:
+            if kinds[i] != run_kind:
+                walls.append((run_kind, run))
+                run_kind, run = kinds[i], [pts[i]]
+            run.append(pts[(i + 1) % len(pts)])
+        walls.append((run_kind, run))
+    return walls, back
 
 
 def _fmt(p):
     return f"[{p[0]:.3f}, {p[1]:.3f}]"
 
 
-def write(material: dict) -> None:
-    walls = build(material)
+def write(material: dict, junction_turn_deg: float = 0.0, world_path: Path = WORLD, drive_path: Path = DRIVE) -> None:
+    walls, back = build(junction_turn_deg)
     mat = ", ".join(f"{k}: {v}" for k, v in material.items())
     lines = [
-        "# The corridor of the public Pioneer 3-DX bag short_corredor_fast_250822.bag",
+        "# The corridors of the public Pioneer 3-DX bag short_corredor_fast_250822.bag",
         "# (github:fupbot/ROSActiveExplorationCMP545, commit 1eb3aa0c; docs/real-logs/README.md),",
-        "# as far as its readings show, in the bag's start frame: 2.2 m wide, five straight",
-        "# stretches with bends of 10-25 deg along the robot's odometry on the way out, door",
-        "# recesses 0.9 x 0.4 m (wood), closed 1.8 m beyond the place the robot turned round,",
-        "# open 4.5 m behind the start.",
+        "# as far as its readings show, in the bag's start frame: the way out, 2.2 m wide, five",
+        "# straight stretches with bends of 10-25 deg along the robot's odometry, door recesses",
+        "# 0.9 x 0.4 m (wood), closed 1.8 m beyond the place the robot turned round, open 4.5 m",
+        "# behind the start; the way back, a side corridor 2.2 m wide leaving the first one's left",
+        f"# wall 10 m along (turned {junction_turn_deg:g} deg from the odometry at the junction), bends to the right,",
+        f"# closed {SIDE_END_M:g} m beyond the place the robot stopped.",
         "# Written by docs/real-logs/make_corridor_real.py; the material real-wall is the fit of",
         "# docs/real-logs/fit_corridor_real.py (per-sonar no-echo shares and range quantiles of",
         "# the bag's straight stretches). Drive: configs/drives/corridor-real.yaml.",
@@ -183,33 +297,44 @@ def write(material: dict) -> None:
         "walls:",
     ]
     for kind, pts in walls:
-        material = "wood" if kind == "door" else "real-wall"
-        note = "   # door recess: jambs and leaf" if kind == "door" else ""
+        material = {"door": "wood", "smooth": SMOOTH_MATERIAL}.get(kind, "real-wall")
+        note = {"door": "   # door recess: jambs and leaf",
+                "smooth": "   # not heard by sonar 5 at 55-65 deg: smooth"}.get(kind, "")
         lines.append(f"  - {{points: [{', '.join(_fmt(p) for p in pts)}], material: {material}}}{note}")
-    WORLD.write_text("\n".join(lines) + "\n")
+    world_path.write_text("\n".join(lines) + "\n")
     drive = [
         "# Through configs/worlds/corridor-real.yaml as the bag's robot went: 4 s standing, out",
-        "# through the bag's odometry at t = 5, 6, ... 30 s at 540 mm/s (the bag's median speed",
-        "# while moving), round, back the same way; three times. Written by docs/real-logs/make_corridor_real.py.",
+        "# through the bag's odometry at t = 5, 6, ... 30 s, round, back through its odometry at",
+        f"# t = 38 ... 57 s (heading corrected by {spin_deg():.1f} deg after the turn on the spot, turned",
+        f"# {junction_turn_deg:g} deg more in the side corridor), round, {END_STAND_S:g} s standing facing back (as the bag),",
+        "# at 540 mm/s (the bag's median speed while moving). One pass, as the bag (a fit pools seeds).",
+        "# Written by docs/real-logs/make_corridor_real.py.",
         "name: corridor-real",
         "start_pose: [0.0, 0.0, 0.0]   # x_m, y_m, th_deg in the world (the bag's start frame)",
-        f"repeat: {REPEAT}                     # out and back {REPEAT} times: a run as long as the study's",
         "segments:",
         "  - {v_mm_s: 0, w_deg_s: 0, duration_s: 4}",
     ]
-    back = list(reversed(ODOMETRY[:-1])) + [PATH[0]]
-    for p in ODOMETRY + back:
+    for p in ODOMETRY + back[1:]:
         drive.append(f"  - {{goto: {_fmt(p)}, speed_mm_s: {SPEED_MM_S:g}, rate_deg_s: {RATE_DEG_S:g}}}")
-    DRIVE.write_text("\n".join(drive) + "\n")
+    last = _heading(back[-2], back[-1])
+    face = END_HEADING_DEG + spin_deg() + junction_turn_deg  # the bag's last heading, corrected as its points
+    turn = math.remainder(face - last, 360.0)
+    drive.append(f"  - {{turn_deg: {turn:.1f}, rate_deg_s: {RATE_DEG_S:g}}}")
+    drive.append(f"  - {{pause_s: {END_STAND_S:g}}}")
+    drive_path.write_text("\n".join(drive) + "\n")
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--material", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--junction-turn", type=float, default=JUNCTION_TURN_DEG,
+                        help="turn the side corridor (and the way back in it) this many deg about the junction")
+    parser.add_argument("--world", type=Path, default=WORLD)
+    parser.add_argument("--drive", type=Path, default=DRIVE)
     args = parser.parse_args()
     material = dict(MATERIAL)
     for item in args.material:
         k, _, v = item.partition("=")
         material[k] = None if v == "null" else float(v)
-    write(material)
-    print(f"wrote {WORLD.relative_to(ROOT)} and {DRIVE.relative_to(ROOT)}")
+    write(material, args.junction_turn, args.world, args.drive)
+    print(f"wrote {args.world} and {args.drive} (spin correction {spin_deg():.1f} deg)")

@@ -30,7 +30,7 @@ import yaml
 from sonargrid_cli.analysis import stats as st
 from sonargrid_cli.logs import load_robot
 from sonargrid_cli.logs.sonarlog import SonarLog
-from sonargrid_cli.formats.drive import load_drive
+from sonargrid_cli.formats.drive import drive_from_dict, load_drive
 from sonargrid_cli.sim.experiment import simulate_run
 from sonargrid_cli.formats.world import world_from_dict
 
@@ -54,19 +54,35 @@ GRID = {
 }
 
 
-def world_with(material: dict):
-    data = yaml.safe_load(WORLD.read_text())
+def world_with(material: dict, world_path: Path = WORLD):
+    data = yaml.safe_load(world_path.read_text())
     data["materials"][MATERIAL] = dict(material)
-    return world_from_dict(data, WORLD)
+    return world_from_dict(data, world_path)
 
 
-def simulated_stats(material: dict, seeds) -> pd.DataFrame:
-    """Per-sonar statistics of the straight stretches of one run per seed, pooled."""
-    world, drive, robot = world_with(material), load_drive(DRIVE), load_robot("p3dx")
+def bag_drive(drive_path: Path):
+    """The drive's first pass up to its first ``pause_s`` segment: the bag's path (the bag ends
+    standing). The way home after it (for the next pass) is not in the bag, and in later passes
+    the simulated robot has drifted from the corridor's middle (open-loop odometry noise; the
+    bag's robot was steered), so the fit simulates the bag's path once per seed."""
+    data = yaml.safe_load(drive_path.read_text())
+    segments = data["segments"]
+    end = next((i for i, seg in enumerate(segments) if "pause_s" in seg), len(segments) - 1)
+    return drive_from_dict({"start_pose": data["start_pose"], "segments": segments[:end + 1]}, drive_path)
+
+
+def simulated_stats(material: dict, seeds, world_path: Path = WORLD, drive_path: Path = DRIVE,
+                    save: Path | None = None) -> pd.DataFrame:
+    """Per-sonar statistics of the straight stretches of the bag's path, one run per seed, pooled;
+    ``save``: write the first seed's run there."""
+    world, drive, robot = world_with(material, world_path), bag_drive(drive_path), load_robot("p3dx")
     frames, masks, header = [], [], None
     for seed in seeds:
         header, frame = simulate_run(world, drive, robot, seed=seed, run=1)
         log = SonarLog(None, header, frame)
+        if save is not None and seed == seeds[0]:
+            from sonargrid_cli.logs.sonarlog import write_log
+            write_log(save, header, frame)
         frames.append(frame)
         masks.append(st.straight_mask(log))
     pooled = SonarLog(None, header, pd.concat(frames, ignore_index=True))
@@ -92,10 +108,16 @@ def score(res: pd.DataFrame) -> tuple[float, float, float]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, nargs="+", default=[1])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--only", type=float, nargs=4, metavar=("S_D", "H_MM", "R", "E"),
                         help="one candidate: diffuse_db, roughness_mm, reflectivity, edge_db")
     parser.add_argument("--raw", action="store_true", help="compare with the bag as read (2465 mm kept)")
+    parser.add_argument("--save-log", type=Path, default=None,
+                        help="with --only: write the first seed's readings on the bag's path to this sonarlog")
+    parser.add_argument("--world", type=Path, default=WORLD, help="a variant of the world (default: corridor-real)")
+    parser.add_argument("--drive", type=Path, default=DRIVE, help="its drive (default: corridor-real's)")
+    parser.add_argument("--grid", type=str, default=None,
+                        help="the grid as KEY=V1,V2;KEY=... (diffuse_db, roughness_mm, reflectivity, edge_db)")
     args = parser.parse_args(argv)
     real = pd.read_csv(TARGET_RAW if args.raw else TARGET, index_col="sonar")
     real_raw = pd.read_csv(TARGET_RAW, index_col="sonar")
@@ -103,13 +125,17 @@ def main(argv=None) -> int:
         candidates = [dict(diffuse_db=args.only[0], roughness_mm=args.only[1], reflectivity=args.only[2],
                            edge_db=args.only[3])]
     else:
-        keys = list(GRID)
-        candidates = [dict(zip(keys, values)) for values in itertools.product(*GRID.values())]
+        grid = dict(GRID)
+        for item in (args.grid.split(";") if args.grid else []):
+            k, _, v = item.partition("=")
+            grid[k.strip()] = [float(x) for x in v.split(",")]
+        keys = list(grid)
+        candidates = [dict(zip(keys, values)) for values in itertools.product(*grid.values())]
     results = []
     print(f"{'S_d dB':>7} {'h mm':>5} {'R':>4} {'E dB':>5}  {'max|no-echo|':>12} {'max|q rel|':>10} {'sum sq':>8}  (s)")
     for material in candidates:
         started = time.perf_counter()
-        sim = simulated_stats(material, args.seeds)
+        sim = simulated_stats(material, args.seeds, args.world, args.drive, args.save_log if args.only else None)
         res = residuals(sim, real)
         ne, q, ss = score(res)
         results.append((ss, material, sim, res))

@@ -1,33 +1,34 @@
 """Write configs/worlds/corridor-real.yaml and configs/drives/corridor-real.yaml.
 
-The world is the corridor of the public Pioneer 3-DX bag short_corredor_fast_250822.bag
+The world is the corridors of the public Pioneer 3-DX bag short_corredor_fast_250822.bag
 (github:fupbot/ROSActiveExplorationCMP545, see README.md here) as far as its readings
 show, in the bag's start frame (the robot starts at the origin facing +x):
 
-* the centre line follows the bag's odometry on the way out (t = 4..30 s), simplified to
-  five straight stretches with bends of 10-25 deg (PATH below);
-* the corridor is 2.2 m wide: on straight stretches the side sonars (mounts +-90 deg,
-  136 mm off the centre) read a median 0.99 m to the left and 0.87 m to the right, so
-  the walls are 1.13 and 1.01 m from the robot's centre; the robot drives 0.06 m right
-  of the corridor's centre line;
-* the side walls have door recesses (0.9 m wide, 0.4 m deep; six on the left, three on
-  the right): the side sonars' 95 % quantiles (1.56 m left, 1.31 m right) are 0.4-0.6 m
-  beyond their medians, their upper quartiles 0.22 (left) and 0.17 m (right), and they
-  never read "no echo", so there are no open doorways to far rooms;
-* a wall closes the corridor 1.8 m beyond the place the robot turned round (the front
-  sonars read 1.4-2 m there); behind the start it goes on 4.5 m (the bag's robot came
-  back along another corridor: on the way back nothing should be near ahead).
+* the way out: the centre line follows the bag's odometry (t = 4..30 s), simplified to five
+  straight stretches with bends of 10-25 deg (PATH); its walls are where the side sonars
+  (mounts +-90 deg) hear them: per 0.5 m along PATH the median offset of their echo points
+  (OUT_PROFILE, from profile_from_log), as stretches with steps where that offset moves by more
+  than 8 cm (recesses, door frames); closed 1.8 m beyond the place the robot turned round, open
+  4.5 m behind the start;
+* the way back (t = 37..57 s) is not the way out reversed: the odometry (its heading corrected
+  by spin_deg() after the turn on the spot) runs back along the out corridor for 4.6 m and then
+  bears right where the out leg's left sonar read 3.98 m (t = 22 s), into a side corridor with
+  bends to the right, walls from its side sonars (SIDE_PROFILE), closed 1.3 m beyond the place
+  the robot stopped; the junction's angle is the one assumption against the odometry
+  (JUNCTION_TURN_DEG, see there);
+* stretches that the bag's sonar 5 (-30 deg) does not hear at 55-65 deg off the normal while
+  sonars 6 and 7 read the same wall are of the preset ``paint`` (no diffuse scattering;
+  SMOOTH_OUT_RIGHT, SMOOTH_SIDE_END); every other wall is ``real-wall``, defined in the world's
+  ``materials:`` section, the fit of fit_corridor_real.py (edit MATERIAL, run this and the fit).
 
-The door recesses (jambs and leaf) are ``wood``; every other wall is of the material
-``real-wall``, defined in the world's ``materials:`` section; its parameters are the fit of fit_corridor_real.py (edit them there, then run
-this script and the fit again). The drive stands still for 4 s (as the bag does), drives
-out through the bag's odometry poses (one a second: it wanders about the centre line and
-its heading swings about 10 deg about the corridor's, which is what lets the front sonars
-hear the side walls 2.5-4.5 m ahead) at 540 mm/s (the bag's median speed while moving),
-turns round and drives back the same way; three times over (``repeat: 3``), so that a
-run is as long as the bundled drives'.
+The drive stands still for 4 s (as the bag does), drives out through the bag's odometry poses
+(one a second) at 540 mm/s (the bag's median speed while moving), turns round, back through the
+(corrected) odometry of the way back, turns to the bag's last heading and stands 3 s (the bag's
+end); then home the same way (not in the bag; the fit leaves it out) for the next of REPEAT
+passes, so that a run is as long as the bundled drives'. Needs shapely (the corridors' union).
 
-    python docs/real-logs/make_corridor_real.py [--material KEY=VALUE ...]
+    python docs/real-logs/make_corridor_real.py [--material KEY=VALUE ...] [--offset-walls]
+    python docs/real-logs/make_corridor_real.py --profile short.sonarlog   # the side profiles
 """
 
 from __future__ import annotations
@@ -35,6 +36,8 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 WORLD = ROOT / "configs" / "worlds" / "corridor-real.yaml"
@@ -51,7 +54,8 @@ DOORS = [("left", 1.35), ("left", 2.35), ("left", 4.6), ("left", 5.7), ("left", 
 DOOR_W, DOOR_D = 0.9, 0.4
 SPEED_MM_S = 540.0
 RATE_DEG_S = 30.0
-REPEAT = 3  # passes per run: 3 x 77 s, about as long as the bundled drives (5 minutes at most)
+REPEAT = 2  # passes per run: 2 x 2.3 min (the bag's path, 84 s, and the way home), as long as the bundled drives (5 minutes at most)
+HOME_INDEX = 17  # ODOMETRY[17] (t = 22 s) is the out leg's point nearest the junction
 # the drive: the bag's odometry on the way out at t = 5, 6, ... 30 s (start frame, m, rounded to cm);
 # it wanders up to 0.2 m about PATH and its heading 10 deg about the corridor's, as the robot did
 ODOMETRY = [(0.18, -0.02), (0.49, -0.11), (0.94, -0.25), (1.45, -0.40), (2.04, -0.53), (2.54, -0.64),
@@ -94,12 +98,29 @@ END_HEADING_DEG = -83.5  # the bag's heading (odometry) while it stands at the e
 JUNCTION_TURN_DEG = -75.0
 # Walls the bag's sonar 5 (-30 deg, 55-65 deg off the wall's normal) does not hear while the
 # sonars at -50 and -90 deg read the same wall beside the robot, and the same sonar hears the
-# other stretches of that side at the same incidence: t 8-10 s (the right wall 2.6-4.1 m along
-# PATH) and the end, standing (the side corridor's wall on the robot's right, 0.8-3.0 m ahead).
+# other stretches of that side at the same incidence: with the robot 0-3 m along PATH (t 5-10 s;
+# sonar 5's axis meets the right wall about 1.6 m ahead: the wall 1.5-4.6 m along), 13-15 m along
+# (t 27-29 s: the wall 14-16.5 m along, past the last bend) and at the end, standing (the side
+# corridor's wall on the robot's right, 0.8-3.0 m ahead).
 # Smooth there: SMOOTH_MATERIAL, no diffuse scattering (sonar-physics.md section 4's paint).
-SMOOTH_OUT_RIGHT = (2.6, 4.1)  # metres along PATH, right wall
+SMOOTH_OUT_RIGHT = [(1.5, 4.6), (14.0, 16.5)]  # metres along PATH (beyond its end: extended), right wall
 SMOOTH_SIDE_END = (0.8, 3.0)  # metres back from the place the robot stood at the end, the wall on its right
 SMOOTH_MATERIAL = "paint"  # the bag stands still facing back the way it came, t 62.5-65.6 s (straight readings)
+
+# Where the side sonars hear the walls (profile_from_log of the bag: per 0.5 m along the path, the
+# median offset of the side sonars' echo points on straight stretches; None: fewer than 3 readings).
+# The way out along PATH (t 4.5-30.5 s) and the way back along RETURN[SIDE_KEYS] (t 44-57.5 s):
+#   python docs/real-logs/make_corridor_real.py --profile short.sonarlog   (prints them)
+OUT_PROFILE = {
+    "left": [1.15, 1.02, 1.05, 1.09, 1.12, 1.27, 1.27, None, 1.27, 1.42, 1.31, 1.4, 1.25, 1.21, 1.17, None, 1.12,
+             1.17, 1.21, 1.22, 1.43, 1.48, 1.52, 1.45, 1.43, 1.4, 1.48, 1.49, 1.54, None],
+    "right": [1.15, 0.92, 0.88, 0.85, 0.99, 1.01, 1.01, 0.99, 1.0, 0.97, 0.97, 0.99, 1.02, 1.21, 1.2, 1.04, 0.82,
+              0.76, 0.72, 0.88, 0.9, None, 0.81, 0.82, 0.84, 0.88, None, 0.67, 0.62, None]}
+SIDE_PROFILE = {
+    "left": [1.06, 0.91, 0.92, 0.92, 1.04, 1.05, None, 1.01, 1.0, 1.02, 0.97, 0.96, 1.05, 1.12, 1.17, 1.2, 1.06,
+             None, 1.02],
+    "right": [1.21, 1.02, 1.01, 1.02, 1.19, 1.22, 1.24, 1.26, None, 1.3, 1.26, 1.39, 1.25, 1.19, 1.11, 1.07, 0.87,
+              None, None]}
 
 #: The fitted material (fit_corridor_real.py): every wall of the world.
 MATERIAL = {"reflectivity": 1.0, "roughness_mm": 0.2, "diffuse_db": -10.0, "edge_db": -15.0}
@@ -146,7 +167,8 @@ def _along(path, s):
             u = _unit(a, b)
             return (a[0] + s * u[0], a[1] + s * u[1]), u, (-u[1], u[0])
         s -= L
-    raise ValueError("beyond the path")
+    u = _unit(path[-2], path[-1])  # beyond the end: on along the last stretch
+    return (path[-1][0] + s * u[0], path[-1][1] + s * u[1]), u, (-u[1], u[0])
 
 
 def _rotate(points, centre, deg):
@@ -192,6 +214,125 @@ def _door_boxes():
     return boxes
 
 
+PROFILE_BIN_M = 0.5
+PROFILE_STEP_M = 0.08  # a wall moves in or out where the side echoes' offset changes by more than this
+
+
+def profile_from_log(log, path, t0, t1, transform=None):
+    """Where the side sonars (0: left, 7: right) hear the walls, per PROFILE_BIN_M along ``path``:
+    the median offset of the echo points (straight stretches of t0 <= t < t1, odometry poses,
+    optionally moved by ``transform``) from ``path``, left and right (None: no reading)."""
+    from sonargrid_cli.analysis import stats as st
+    frame = log.frame
+    straight = st.straight_mask(log)
+    mounts = log.header["sonars"]
+    rows = {0: [], 7: []}
+    sel = frame[straight & (frame.t_s >= t0) & (frame.t_s < t1) & frame.sonar.isin([0, 7])
+                & (frame.range_mm < log.max_range_mm)]
+    for r in sel.itertuples():
+        x, y, th = r.x_mm / 1000, r.y_mm / 1000, math.radians(r.th_deg)
+        mx, my, ma = (v / 1000 for v in mounts[r.sonar][:2]) + (mounts[r.sonar][2],) if False else (
+            mounts[r.sonar][0] / 1000, mounts[r.sonar][1] / 1000, mounts[r.sonar][2])
+        sx, sy = x + mx * math.cos(th) - my * math.sin(th), y + mx * math.sin(th) + my * math.cos(th)
+        a = th + math.radians(ma)
+        e = (sx + r.range_mm / 1000 * math.cos(a), sy + r.range_mm / 1000 * math.sin(a))
+        if transform is not None:
+            e = transform(e)
+        s_along, lat = _project(path, e)
+        rows[r.sonar].append((s_along, lat if r.sonar == 0 else -lat))
+    length = sum(math.dist(a, b) for a, b in zip(path, path[1:]))
+    n = int(math.ceil(length / PROFILE_BIN_M))
+    out = {}
+    for sonar, side in ((0, "left"), (7, "right")):
+        arr = np.array(rows[sonar]) if rows[sonar] else np.zeros((0, 2))
+        vals = []
+        for i in range(n):
+            m = (arr[:, 0] >= i * PROFILE_BIN_M) & (arr[:, 0] < (i + 1) * PROFILE_BIN_M) if len(arr) else []
+            vals.append(round(float(np.median(arr[m, 1])), 2) if len(arr) and m.sum() >= 3 else None)
+        out[side] = vals
+    return out
+
+
+def _project(path, p):
+    """(distance along ``path``, offset to its left) of the nearest point of ``path`` to ``p``."""
+    best, s0 = None, 0.0
+    for a, b in zip(path, path[1:]):
+        L = math.dist(a, b)
+        ux, uy = _unit(a, b)
+        t = max(0.0, min(L, (p[0] - a[0]) * ux + (p[1] - a[1]) * uy))
+        q = (a[0] + t * ux, a[1] + t * uy)
+        lat = -(p[0] - a[0]) * uy + (p[1] - a[1]) * ux
+        if best is None or math.dist(p, q) < best[0]:
+            best = (math.dist(p, q), s0 + t, lat)
+        s0 += L
+    return best[1], best[2]
+
+
+def _stretches(values, default):
+    """A bin profile as piecewise-constant stretches [(s0, s1, offset)]: a new stretch where the
+    offset moves by more than PROFILE_STEP_M from the stretch's median (bins without readings
+    join the stretch before)."""
+    out, cur = [], None
+    for i, v in enumerate(values):
+        if v is None:
+            v = cur[2] if cur else default
+        if cur is not None and abs(v - float(np.median(cur[3]))) <= PROFILE_STEP_M:
+            cur[3].append(v)
+            cur[1] = (i + 1) * PROFILE_BIN_M
+            cur[2] = float(np.median(cur[3]))
+        else:
+            if cur:
+                out.append(tuple(cur[:3]))
+            cur = [i * PROFILE_BIN_M, (i + 1) * PROFILE_BIN_M, v, [v]]
+    out.append(tuple(cur[:3]))
+    return out
+
+
+def _profile_wall(path, stretches, side, behind, beyond):
+    """The wall beside ``path`` (side 1 left, -1 right) at the stretches' offsets, with
+    perpendicular steps between stretches, extended ``behind`` and ``beyond`` at the end offsets."""
+    length = sum(math.dist(a, b) for a, b in zip(path, path[1:]))
+    cum = [0.0]
+    for a, b in zip(path, path[1:]):
+        cum.append(cum[-1] + math.dist(a, b))
+
+    def at(s_along, d):
+        if s_along < 0:
+            (c, u, n) = _along(path, 0.0)
+            c = (c[0] + s_along * u[0], c[1] + s_along * u[1])
+        elif s_along > length:
+            (c, u, n) = _along(path, length - 1e-9)
+            c = (c[0] + (s_along - length) * u[0], c[1] + (s_along - length) * u[1])
+        else:
+            c, u, n = _along(path, min(s_along, length - 1e-9))
+        return (c[0] + side * d * n[0], c[1] + side * d * n[1])
+
+    def vertex(i, d):  # a bend of the path: the mitred offset point
+        n1 = _unit(path[i - 1], path[i]); n2 = _unit(path[i], path[i + 1])
+        a1, a2 = (-n1[1], n1[0]), (-n2[1], n2[0])
+        bx, by = a1[0] + a2[0], a1[1] + a2[1]
+        bn = math.hypot(bx, by)
+        bx, by = bx / bn, by / bn
+        k = side * d / (bx * a1[0] + by * a1[1])
+        return (path[i][0] + k * bx, path[i][1] + k * by)
+
+    st = list(stretches)
+    st[0] = (-behind, st[0][1], st[0][2])
+    st[-1] = (st[-1][0], length + beyond, st[-1][2])
+    pts = []
+    for j, (s0, s1, d) in enumerate(st):
+        pts.append(at(s0, d))
+        for i in range(1, len(path) - 1):
+            if s0 + 0.05 < cum[i] < s1 - 0.05:
+                pts.append(vertex(i, d))
+        pts.append(at(s1, d))
+    clean = [pts[0]]
+    for q in pts[1:]:
+        if math.dist(q, clean[-1]) > 1e-3:
+            clean.append(q)
+    return clean
+
+
 def _zone(path, s0, s1, side):
     """A band beside ``path`` from ``s0`` to ``s1`` along it, on its left (side 1) or right (-1),
     from 0.3 to 1.6 m off it: the walls inside it get SMOOTH_MATERIAL."""
@@ -205,31 +346,40 @@ def _zone(path, s0, s1, side):
     return Polygon(near + list(reversed(far)))
 
 
-def build(junction_turn_deg: float = JUNCTION_TURN_DEG):
+def build(junction_turn_deg: float = JUNCTION_TURN_DEG, offset_walls: bool = False):
     """The walls: the boundary of the free space, the out corridor, its door recesses and the side
     corridor of the way back (shapely's union), as (kind, polyline) with kind "door" or "wall"."""
     from shapely.geometry import LineString, Point, Polygon
     from shapely.ops import unary_union
-    out = Polygon(_offset(PATH, LEFT_M) + list(reversed(_offset(PATH, -RIGHT_M))))
+    out_left = _profile_wall(PATH, _stretches(OUT_PROFILE["left"], LEFT_M), 1.0, START_BEHIND_M, END_BEYOND_M)
+    out_right = _profile_wall(PATH, _stretches(OUT_PROFILE["right"], RIGHT_M), -1.0, START_BEHIND_M, END_BEYOND_M)
+    out = Polygon(out_left + list(reversed(out_right)))
+    if offset_walls:  # the first world's walls: constant offsets, door recesses from the side sonars' quartiles
+        out = Polygon(_offset(PATH, LEFT_M) + list(reversed(_offset(PATH, -RIGHT_M))))
     back = way_back(junction_turn_deg)
     j = JUNCTION_INDEX
     # the side corridor starts on the out corridor's centre line, where the way back leaves it
-    jx, jy = back[j]
-    best = None
-    for a, b in zip(PATH, PATH[1:]):
-        ux, uy = _unit(a, b)
-        t = max(0.0, min(math.dist(a, b), (jx - a[0]) * ux + (jy - a[1]) * uy))
-        q = (a[0] + t * ux, a[1] + t * uy)
-        if best is None or math.dist(q, back[j]) < math.dist(best, back[j]):
-            best = q
+    best = _along(PATH, _project(PATH, back[j])[0])[0]
     side_path = [best] + [back[k] for k in SIDE_KEYS]
-    side = Polygon(_offset(side_path, SIDE_LEFT_M, behind=0.0, beyond=SIDE_END_M)
-                   + list(reversed(_offset(side_path, -SIDE_RIGHT_M, behind=0.0, beyond=SIDE_END_M))))
-    boxes = _door_boxes()
+    lead = math.dist(best, back[j])
+
+    def shifted(values, default):
+        st = _stretches(values, default)
+        return [(0.0 if i == 0 else s0 + lead, s1 + lead, d) for i, (s0, s1, d) in enumerate(st)]
+    side_left = _profile_wall(side_path, shifted(SIDE_PROFILE["left"], SIDE_LEFT_M), 1.0, 0.0, SIDE_END_M)
+    side_right = _profile_wall(side_path, shifted(SIDE_PROFILE["right"], SIDE_RIGHT_M), -1.0, 0.0, SIDE_END_M)
+    side = Polygon(side_left + list(reversed(side_right)))
+    if offset_walls:
+        side = Polygon(_offset(side_path, SIDE_LEFT_M, behind=0.0, beyond=SIDE_END_M)
+                       + list(reversed(_offset(side_path, -SIDE_RIGHT_M, behind=0.0, beyond=SIDE_END_M))))
+    # the door recesses are in the profiles (where the side sonars read deeper); offset walls get boxes
+    boxes = _door_boxes() if offset_walls else []
+    if not out.is_valid or not side.is_valid:
+        raise SystemExit("a corridor's outline crosses itself")
     free = unary_union([out, side] + boxes).simplify(1e-4)
     if free.geom_type != "Polygon":
         raise SystemExit(f"the free space is not one polygon: {free.geom_type}")
-    zones = [_zone(PATH, *SMOOTH_OUT_RIGHT, -1.0)]
+    zones = [_zone(PATH, s0, s1, -1.0) for s0, s1 in SMOOTH_OUT_RIGHT]
     length = sum(math.dist(a, b) for a, b in zip(side_path, side_path[1:]))
     zones.append(_zone(side_path, length - SMOOTH_SIDE_END[1], length - SMOOTH_SIDE_END[0], 1.0))
     walls = []
@@ -275,18 +425,21 @@ def _fmt(p):
     return f"[{p[0]:.3f}, {p[1]:.3f}]"
 
 
-def write(material: dict, junction_turn_deg: float = 0.0, world_path: Path = WORLD, drive_path: Path = DRIVE) -> None:
-    walls, back = build(junction_turn_deg)
+def write(material: dict, junction_turn_deg: float = JUNCTION_TURN_DEG, world_path: Path = WORLD, drive_path: Path = DRIVE,
+          offset_walls: bool = False) -> None:
+    walls, back = build(junction_turn_deg, offset_walls)
     mat = ", ".join(f"{k}: {v}" for k, v in material.items())
     lines = [
         "# The corridors of the public Pioneer 3-DX bag short_corredor_fast_250822.bag",
         "# (github:fupbot/ROSActiveExplorationCMP545, commit 1eb3aa0c; docs/real-logs/README.md),",
-        "# as far as its readings show, in the bag's start frame: the way out, 2.2 m wide, five",
-        "# straight stretches with bends of 10-25 deg along the robot's odometry, door recesses",
-        "# 0.9 x 0.4 m (wood), closed 1.8 m beyond the place the robot turned round, open 4.5 m",
-        "# behind the start; the way back, a side corridor 2.2 m wide leaving the first one's left",
-        f"# wall 10 m along (turned {junction_turn_deg:g} deg from the odometry at the junction), bends to the right,",
-        f"# closed {SIDE_END_M:g} m beyond the place the robot stopped.",
+        "# as far as its readings show, in the bag's start frame. The way out along the robot's",
+        "# odometry (five straight stretches, bends of 10-25 deg), its walls where the side sonars",
+        "# hear them (the median offset of their echoes per 0.5 m: recesses and steps of 0.1-0.3 m),",
+        "# closed 1.8 m beyond the place the robot turned round, open 4.5 m behind the start; the way",
+        "# back, a side corridor leaving the first one's left wall 10 m along (where the out leg's",
+        f"# left sonar reads 3.98 m; turned {junction_turn_deg:g} deg from the odometry at the junction), bends",
+        f"# to the right, walls from its side sonars, closed {SIDE_END_M:g} m beyond the place the robot stopped.",
+        "# paint: stretches the bag's sonar 5 does not hear at 55-65 deg while its neighbours hear the wall.",
         "# Written by docs/real-logs/make_corridor_real.py; the material real-wall is the fit of",
         "# docs/real-logs/fit_corridor_real.py (per-sonar no-echo shares and range quantiles of",
         "# the bag's straight stretches). Drive: configs/drives/corridor-real.yaml.",
@@ -307,10 +460,12 @@ def write(material: dict, junction_turn_deg: float = 0.0, world_path: Path = WOR
         "# through the bag's odometry at t = 5, 6, ... 30 s, round, back through its odometry at",
         f"# t = 38 ... 57 s (heading corrected by {spin_deg():.1f} deg after the turn on the spot, turned",
         f"# {junction_turn_deg:g} deg more in the side corridor), round, {END_STAND_S:g} s standing facing back (as the bag),",
-        "# at 540 mm/s (the bag's median speed while moving). One pass, as the bag (a fit pools seeds).",
+        "# at 540 mm/s (the bag's median speed while moving); then home the same way (not in the bag:",
+        "# fit_corridor_real.py leaves it out) for the next pass; REPEAT passes, a run as long as the study's.",
         "# Written by docs/real-logs/make_corridor_real.py.",
         "name: corridor-real",
         "start_pose: [0.0, 0.0, 0.0]   # x_m, y_m, th_deg in the world (the bag's start frame)",
+        f"repeat: {REPEAT}",
         "segments:",
         "  - {v_mm_s: 0, w_deg_s: 0, duration_s: 4}",
     ]
@@ -320,7 +475,13 @@ def write(material: dict, junction_turn_deg: float = 0.0, world_path: Path = WOR
     face = END_HEADING_DEG + spin_deg() + junction_turn_deg  # the bag's last heading, corrected as its points
     turn = math.remainder(face - last, 360.0)
     drive.append(f"  - {{turn_deg: {turn:.1f}, rate_deg_s: {RATE_DEG_S:g}}}")
-    drive.append(f"  - {{pause_s: {END_STAND_S:g}}}")
+    drive.append(f"  - {{pause_s: {END_STAND_S:g}}}          # the end of the bag's path: what follows is not in the bag")
+    # the way home (for the next pass): back down the side corridor, along the out corridor to the start
+    home = list(reversed(back[JUNCTION_INDEX:-1])) + list(reversed(ODOMETRY[:HOME_INDEX])) + [PATH[0]]
+    for p in home:
+        drive.append(f"  - {{goto: {_fmt(p)}, speed_mm_s: {SPEED_MM_S:g}, rate_deg_s: {RATE_DEG_S:g}}}")
+    last = _heading(ODOMETRY[0], PATH[0])
+    drive.append(f"  - {{turn_deg: {math.remainder(0.0 - last, 360.0):.1f}, rate_deg_s: {RATE_DEG_S:g}}}   # as at the start")
     drive_path.write_text("\n".join(drive) + "\n")
 
 
@@ -329,12 +490,21 @@ if __name__ == "__main__":
     parser.add_argument("--material", nargs="*", default=[], metavar="KEY=VALUE")
     parser.add_argument("--junction-turn", type=float, default=JUNCTION_TURN_DEG,
                         help="turn the side corridor (and the way back in it) this many deg about the junction")
+    parser.add_argument("--profile", type=Path, metavar="LOG", help="print OUT_PROFILE and SIDE_PROFILE from the bag's sonarlog")
+    parser.add_argument("--offset-walls", action="store_true",
+                        help="the first world's walls (constant offsets, door recesses) instead of the side sonars' profile")
     parser.add_argument("--world", type=Path, default=WORLD)
     parser.add_argument("--drive", type=Path, default=DRIVE)
     args = parser.parse_args()
+    if args.profile:
+        from sonargrid_cli.logs.sonarlog import read_log
+        log = read_log(args.profile)
+        print("OUT_PROFILE =", profile_from_log(log, PATH, 4.5, 30.5))
+        print("SIDE_PROFILE =", profile_from_log(log, [RETURN[k] for k in SIDE_KEYS], 44.0, 57.5))
+        raise SystemExit(0)
     material = dict(MATERIAL)
     for item in args.material:
         k, _, v = item.partition("=")
         material[k] = None if v == "null" else float(v)
-    write(material, args.junction_turn, args.world, args.drive)
+    write(material, args.junction_turn, args.world, args.drive, args.offset_walls)
     print(f"wrote {args.world} and {args.drive} (spin correction {spin_deg():.1f} deg)")

@@ -1,6 +1,7 @@
 """Fit the echo model's wall material to the real Pioneer bag (issue 21).
 
-Simulates configs/worlds/corridor-real.yaml with its drive and the p3dx profile, with
+Simulates configs/worlds/corridor-real.yaml along the bag's path (its drive up to the end
+stand, bag_drive: the way home for the next pass is not in the bag) with the p3dx profile, with
 the world's material ``real-wall`` replaced by each candidate of a grid of
 (diffuse_db S_d, roughness_mm h, reflectivity R), and compares the per-sonar statistics
 of the straight stretches (sonargrid_cli.analysis.stats, the same rule as
@@ -11,8 +12,9 @@ range-quantile residual ((sim - real) / real, quantiles 5/25/50/75/95 %), then t
 candidate's residual table and its parameters. The physics code is not touched: only
 the material's parameters (sonar-physics.md section 4, W: R, h, S_d) change.
 
-    python docs/real-logs/fit_corridor_real.py                 # the grid, seed 1 (3 passes)
-    python docs/real-logs/fit_corridor_real.py --only -10 1.0 1.0 -25 --seeds 1 2 3
+    python docs/real-logs/fit_corridor_real.py                 # the grid, seeds 1 2 3
+    python docs/real-logs/fit_corridor_real.py --only -10 0.2 1.0 -15 --seeds 1 2 3 4 5 6 [--save-log run-1.sonarlog]
+    python docs/real-logs/fit_corridor_real.py --world VARIANT.yaml --drive ITS-DRIVE.yaml --grid "diffuse_db=-10,-5;edge_db=-25,-15"
 """
 
 from __future__ import annotations
@@ -43,9 +45,9 @@ TARGET_RAW = HERE / "short_corredor_fast.straight.csv"
 MATERIAL = "real-wall"
 NO_ECHO_TOL, QUANTILE_TOL = 0.05, 0.10  # the issue's acceptance: within 0.05 and 10 %
 
-# A coarse pass (one seed; S_d -25..0 dB in 5 dB steps, h 0.2/1/3 mm, E -25/-15 dB) found
-# the residuals flat over S_d -15..-5 dB; this grid picks within that (one seed: a run of
-# the drive is three passes with their own noise).
+# A coarse pass on the first world (S_d -25..0 dB in 5 dB steps, h 0.2/1/3 mm, E -25/-15 dB)
+# found the residuals flat over S_d -15..-5 dB; on the second world (README) S_d -12.5..0 dB and
+# E -25/-15 dB were flat between -12.5 and -5 dB again; this grid picks within that.
 GRID = {
     "diffuse_db": [-20.0, -15.0, -10.0],
     "roughness_mm": [0.2, 1.0],

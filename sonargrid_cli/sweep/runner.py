@@ -8,6 +8,7 @@ import os
 import shutil
 import signal
 import sys
+import threading
 import time
 import warnings
 from dataclasses import dataclass
@@ -104,21 +105,33 @@ def batch_order(pending: list[int], points: pd.DataFrame, labels: pd.DataFrame) 
     return [int(i) for i in order.index]
 
 
+#: Set by a Ctrl-C or SIGTERM during a sweep (:func:`_sigterm_as_interrupt`).
+_INTERRUPT = threading.Event()
+
+
 @contextlib.contextmanager
 def _sigterm_as_interrupt():
-    """Treat SIGTERM like Ctrl-C, so finished chunks are kept and the run is marked interrupted."""
+    """Treat SIGTERM like Ctrl-C, so finished chunks are kept and the run is marked interrupted.
+
+    Both also set :data:`_INTERRUPT`, which the result loop checks after every chunk: a
+    KeyboardInterrupt raised while compiled code called back into Python (numba unpickling an
+    object) can be lost there, and the sweep then ran to its end (seen in the resume test).
+    """
     def handler(signum, frame):
+        _INTERRUPT.set()
         raise KeyboardInterrupt
 
+    _INTERRUPT.clear()
     try:
-        previous = signal.signal(signal.SIGTERM, handler)
+        previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGINT)}
     except ValueError:  # not the main thread
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, old in previous.items():
+            signal.signal(sig, old)
 
 
 @contextlib.contextmanager
@@ -319,6 +332,8 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
                     store.write_chunk(frame)
                     computed += len(rows)
                     bar.update(len(rows))
+                    if _INTERRUPT.is_set():  # the KeyboardInterrupt itself was lost on the way
+                        raise KeyboardInterrupt
             finally:  # stopped early (an error, Ctrl-C): cancel the rest now, quietly
                 _close_quietly(results)
     except KeyboardInterrupt:

@@ -6,9 +6,6 @@ module and a dist-info naming it, and the commands run as processes, so loky's w
 the rule the same way.
 """
 
-import shutil
-import subprocess
-import sys
 import warnings
 from pathlib import Path
 
@@ -20,6 +17,7 @@ from sonargrid_cli.fusion import rules
 from sonargrid_cli.geometry import Readings, build_table
 from sonargrid_cli.models import ParameterizedModel
 
+from . import plugin_site
 from .synthetic import ROOM_WORLD, room_log
 from .test_fusion_rules import ROW_GRID
 
@@ -27,19 +25,8 @@ TOY_SOURCE = Path(__file__).with_name("toy_rule.py")
 
 
 def _install_toy(site: Path, value: str = "sonargrid_toy_rule:RULE") -> Path:
-    site.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(TOY_SOURCE, site / "sonargrid_toy_rule.py")
-    info = site / "sonargrid_toy_rule-0.1.dist-info"
-    info.mkdir(exist_ok=True)
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: sonargrid-toy-rule\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text(f"[sonargrid.fusion]\ntoy-mean = {value}\n")
-    return site
+    return plugin_site.install(site, TOY_SOURCE, "sonargrid_toy_rule", "sonargrid.fusion", "toy-mean", value)
 
-
-def _run(site: Path, cwd: Path, *args) -> subprocess.CompletedProcess:
-    env = {"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin", "HOME": str(Path.home())}
-    return subprocess.run([sys.executable, "-m", "sonargrid_cli", *map(str, args)], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=600)
 
 
 def test_discover_registers_a_rule_and_its_maps_are_the_mean_of_the_values(tmp_path, monkeypatch):
@@ -86,14 +73,14 @@ def test_a_plugin_rule_maps_sweeps_under_threads_and_loky_and_reports(tmp_path):
     room_log(tmp_path / "a.sonarlog", 40, seed=1)
     room_log(tmp_path / "b.sonarlog", 40, seed=2)
     (tmp_path / "room.yaml").write_text(ROOM_WORLD)
-    made = _run(site, tmp_path, "map", "a.sonarlog", "--fusion", "toy-mean", "--npy", "toy.npy")
+    made = plugin_site.run(site, tmp_path, "map", "a.sonarlog", "--fusion", "toy-mean", "--npy", "toy.npy")
     assert made.returncode == 0, made.stderr
     frames = {}
     for backend in ("threads", "loky"):
         (tmp_path / f"{backend}.yaml").write_text(
             "name: t\nlogs: {a: a.sonarlog, b: b.sonarlog}\ngrid: {resolution: 0.1}\ntruth: room.yaml\njobs: 2\n"
             f"backend: {backend}\nfusion: toy-mean\nparameters: {{p5: [6, 10, 15], p3: [0.5, 1.0]}}\n")
-        swept = _run(site, tmp_path, "sweep", f"{backend}.yaml", "--out", f"run-{backend}", "--quiet")
+        swept = plugin_site.run(site, tmp_path, "sweep", f"{backend}.yaml", "--out", f"run-{backend}", "--quiet")
         assert swept.returncode == 0, swept.stderr
         frames[backend] = pd.read_parquet(tmp_path / f"run-{backend}" / "results.parquet")
         frame = frames[backend]
@@ -101,6 +88,6 @@ def test_a_plugin_rule_maps_sweeps_under_threads_and_loky_and_reports(tmp_path):
         assert (frame["toy_updates"] > 0).all() and frame["toy_updates"].nunique() > 1  # the rule's own column
     measures = ["known_cells", "noise_total", "agreement", "map_score", "toy_updates"]
     pd.testing.assert_frame_equal(frames["threads"][measures], frames["loky"][measures])
-    reported = _run(site, tmp_path, "report", "run-loky")
+    reported = plugin_site.run(site, tmp_path, "report", "run-loky")
     assert reported.returncode == 0, reported.stderr
     assert (tmp_path / "run-loky" / "report" / "index.html").stat().st_size > 0

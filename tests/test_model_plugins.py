@@ -5,9 +5,6 @@ whose entry_points.txt names it under ``sonargrid.models``, as ``pip install`` w
 it; the commands run as processes, so loky's workers find the model the same way.
 """
 
-import shutil
-import subprocess
-import sys
 import warnings
 from pathlib import Path
 
@@ -16,25 +13,15 @@ import pytest
 
 from sonargrid_cli.models import registry
 
+from . import plugin_site
 from .synthetic import ROOM_WORLD, room_log
 
 TOY_SOURCE = Path(__file__).with_name("toy_model.py")
 
 
 def _install_toy(site: Path, value: str = "sonargrid_toy:ENTRY") -> Path:
-    site.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(TOY_SOURCE, site / "sonargrid_toy.py")
-    info = site / "sonargrid_toy-0.1.dist-info"
-    info.mkdir(exist_ok=True)
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: sonargrid-toy\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text(f"[sonargrid.models]\ntoy = {value}\n")
-    return site
+    return plugin_site.install(site, TOY_SOURCE, "sonargrid_toy", "sonargrid.models", "toy", value)
 
-
-def _run(site: Path, cwd: Path, *args) -> subprocess.CompletedProcess:
-    env = {"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin", "HOME": str(Path.home())}
-    return subprocess.run([sys.executable, "-m", "sonargrid_cli", *map(str, args)], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=600)
 
 
 def test_discover_registers_an_entry_point_and_warns_on_a_broken_one(tmp_path, monkeypatch):
@@ -60,19 +47,19 @@ def test_a_plugin_model_maps_sweeps_under_threads_and_loky_and_reports(tmp_path)
     room_log(tmp_path / "a.sonarlog", 40, seed=1)
     room_log(tmp_path / "b.sonarlog", 40, seed=2)
     (tmp_path / "room.yaml").write_text(ROOM_WORLD)
-    made = _run(site, tmp_path, "map", "a.sonarlog", "--model", "toy", "--set", "half=8", "--npy", "toy.npy")
+    made = plugin_site.run(site, tmp_path, "map", "a.sonarlog", "--model", "toy", "--set", "half=8", "--npy", "toy.npy")
     assert made.returncode == 0, made.stderr
     frames = {}
     for backend in ("threads", "loky"):
         (tmp_path / f"{backend}.yaml").write_text(
             "name: t\nlogs: {a: a.sonarlog, b: b.sonarlog}\ngrid: {resolution: 0.1}\ntruth: room.yaml\njobs: 2\n"
             f"backend: {backend}\nmodel: toy\nparameters: {{half: [6, 8, 10, 12]}}\n")
-        swept = _run(site, tmp_path, "sweep", f"{backend}.yaml", "--out", f"run-{backend}", "--quiet")
+        swept = plugin_site.run(site, tmp_path, "sweep", f"{backend}.yaml", "--out", f"run-{backend}", "--quiet")
         assert swept.returncode == 0, swept.stderr
         frames[backend] = pd.read_parquet(tmp_path / f"run-{backend}" / "results.parquet")
         assert frames[backend]["error"].isna().all() and (frames[backend]["model"] == "toy").all()
     measures = ["known_cells", "noise_total", "agreement", "map_score"]
     pd.testing.assert_frame_equal(frames["threads"][measures], frames["loky"][measures])
-    reported = _run(site, tmp_path, "report", "run-loky")
+    reported = plugin_site.run(site, tmp_path, "report", "run-loky")
     assert reported.returncode == 0, reported.stderr
     assert (tmp_path / "run-loky" / "report" / "index.html").stat().st_size > 0

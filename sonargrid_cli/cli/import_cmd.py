@@ -21,6 +21,13 @@ from ..imports.table import import_table
 from ..logs import load_robot, write_log
 from .common import check_can_create, make_dir, one_line_errors, parse_start_pose
 
+# Options every import takes (one definition, as pip-tools' scripts/options.py).
+force_option = click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+start_pose_option = click.option(
+    "--start-pose", callback=parse_start_pose, metavar="X,Y,TH",
+    help="Where the robot started in the world file's or map's frame (metres, metres, degrees), "
+         "written to the log header as start_pose so a sweep's world or map_server truth can be placed.")
+
 
 @click.group("import")
 def import_group() -> None:
@@ -102,10 +109,8 @@ def _check_out(out: Path, force: bool) -> None:
 @click.option("--changed-only", is_flag=True,
               help="Keep a transducer's reading only when its range changed (RosAria repeats "
                    "each transducer's latest reading in every cloud).")
-@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
-@click.option("--start-pose", callback=parse_start_pose, metavar="X,Y,TH",
-              help="Where the robot started in the world file's frame (metres, metres, degrees), "
-                   "written to the log header as start_pose so a sweep's world-file truth can be placed.")
+@force_option
+@start_pose_option
 @one_line_errors
 def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, stamps, pose_lookup,
            changed_only, force, start_pose):
@@ -147,10 +152,8 @@ def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, st
 @click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
               help="The sonar log to write, e.g. run1.sonarlog.")
-@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
-@click.option("--start-pose", callback=parse_start_pose, metavar="X,Y,TH",
-              help="Where the robot started in the world file's frame (metres, metres, degrees), "
-                   "written to the log header as start_pose so a sweep's world-file truth can be placed.")
+@force_option
+@start_pose_option
 @one_line_errors
 def table(spec, out, force, start_pose):
     """Import plain text / CSV logs (a poses file and a ranges file) described by SPEC.yaml.
@@ -204,10 +207,8 @@ def _parse_device(ctx, param, value):
 @click.option("--pose-lookup", type=click.Choice(POSE_LOOKUPS), default="interpolate", show_default=True,
               help="Pose at a reading's time: interpolated odometry, the nearest earlier pose, "
                    "or the nearest in time.")
-@click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
-@click.option("--start-pose", callback=parse_start_pose, metavar="X,Y,TH",
-              help="Where the robot started in the world file's or map's frame (metres, metres, degrees), "
-                   "written to the log header as start_pose so a sweep's world or map_server truth can be placed.")
+@force_option
+@start_pose_option
 @one_line_errors
 def player(logfile, out, robot, position, sonar, pose_lookup, force, start_pose):
     """Import a Player/Stage text logfile (writelog driver, Player 2.x and 3.x) as a sonar log.

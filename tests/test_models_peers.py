@@ -13,7 +13,7 @@ import pytest
 from sonargrid_cli.errors import ParameterError
 from sonargrid_cli.models import registry
 from sonargrid_cli.models.elfes import ElfesModel, elfes_cell, elfes_reading
-from sonargrid_cli.models.mrpt import MrptModel, kernel_cell, kernel_reading, p2l
+from sonargrid_cli.models.mrpt import MrptModel, mrpt_cell, mrpt_reading, p2l
 from sonargrid_cli.models.ros import RosRangeModel, ros_cell, ros_reading
 
 FUNCTIONS = {"elfes": (elfes_reading, elfes_cell), "ros": (ros_reading, ros_cell)}
@@ -25,8 +25,8 @@ def p_of(model, r, alpha, s, free=False, compiled=True):
     if not compiled:  # the plain Python of the same functions
         reading, cell = getattr(reading, "py_func", reading), getattr(cell, "py_func", cell)
     c = np.empty((registry.get(model.name).n_coefficients, 1))
-    reading(float(s), free, *model.params(), c[:, 0])
-    return cell(float(r), float(alpha), c, 0)
+    reading(model.params(), float(s), free, c[:, 0])
+    return cell(c, 0, float(r), float(alpha))
 
 
 def sigmoid(x):
@@ -157,7 +157,7 @@ P_OCC = sigmoid(3 * 10 / 16)  # 1 / (1 + e^-1.875) = 0.867036
 
 def mrpt_p(model, chord_hits, triangle_hits, compiled=True):
     """P(s|O) of a cell one reading's raster hit so often, as the kernels compute it."""
-    reading, cell = kernel_reading, kernel_cell
+    reading, cell = mrpt_reading, mrpt_cell
     if not compiled:
         reading, cell = reading.py_func, cell.py_func
     c = np.empty((registry.get("mrpt").n_coefficients, 1))
@@ -297,5 +297,5 @@ def test_a_plugin_default_without_a_source_is_printed_so():
     spec = registry.Parameter("x", 1.0, "", "x", "a toy's")
     assert spec.source == ""
     entry = registry.ModelEntry("toyhelp", type("T", (), {"name": "toyhelp"}), (spec,), (), lambda v: (1.0, 1.0),
-                                kernel_reading, kernel_cell)
+                                mrpt_reading, mrpt_cell)
     assert entry.help().endswith("(defaults: x: source not stated)")

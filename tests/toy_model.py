@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from sonargrid_cli.models.base import SensorModel
 from sonargrid_cli.models.registry import ModelEntry, Parameter, constraint
 
 @njit(cache=True)
@@ -30,20 +31,9 @@ def toy_cell(c, k, r, alpha):
 
 
 @dataclass(frozen=True)
-class ToyModel:
+class ToyModel(SensorModel):  # the base derives params(), the extent and the checks from ENTRY
     half: float = 12.0
     name = "toy"
-
-    @property
-    def cone_deg(self):
-        return self.half
-
-    @property
-    def region1_halfwidth(self):
-        return 1.0
-
-    def params(self):
-        return np.array([self.half])
 
 
 ENTRY = ModelEntry(

@@ -44,7 +44,7 @@ def study(config, out, jobs, backend, scheduler, new, quiet):
       sonargrid study                      # 5 worlds x 3 seeds, the paper's sweep in each
       sonargrid study configs/study.yaml --out runs/study --jobs 2
       sonargrid study configs/study-peers.yaml   # every model x fusion rule in every world
-      sonargrid study --backend dask --scheduler tcp://10.0.0.5:8786   # the cases' batches on a cluster
+      sonargrid study --backend dask --scheduler tcp://scheduler-host:8786   # the cases' batches on a cluster
     """
     from ..study import load_study, run_study
     from ..study.write import write_study

@@ -80,7 +80,7 @@ def sweep(config, out, jobs, backend, scheduler, save_maps, new, dry_run, task_s
       sonargrid sweep                          # the paper's 1440-point sweep
       sonargrid sweep smoke --dry-run
       sonargrid sweep paper --jobs 2 --save-maps
-      sonargrid sweep paper --backend dask --scheduler tcp://10.0.0.5:8786
+      sonargrid sweep paper --backend dask --scheduler tcp://scheduler-host:8786
     """
     try:
         with _sigterm_from_the_start():

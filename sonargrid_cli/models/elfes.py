@@ -32,19 +32,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit
 
-from .registry import ModelEntry, Parameter, check_parameters, constraint, length_constraint, register
+from .base import SensorModel
+from .registry import ModelEntry, Parameter, constraint, length_constraint, register
 
 
 @njit(cache=True)
-def elfes_reading(s, free, half_beam, epsilon, r_min, empty_weight, occupied_weight, out):
+def elfes_reading(params, s, free, out):
     """Write into ``out`` what every cell of one reading (range ``s`` cells) shares.
 
     ``free`` (a max-range reading kept as empty evidence) gives the empty region up
     to s and no occupied band.
     """
+    half_beam, epsilon, r_min, empty_weight, occupied_weight = params[0], params[1], params[2], params[3], params[4]
     edge = s if free else s - epsilon  # the empty region is r_min <= r < edge
     out[0] = s
     out[1] = -1.0 if free else epsilon
@@ -58,7 +59,7 @@ def elfes_reading(s, free, half_beam, epsilon, r_min, empty_weight, occupied_wei
 
 
 @njit(cache=True)
-def elfes_cell(r, alpha, c, k):
+def elfes_cell(c, k, r, alpha):
     """P(s|O) of a cell (r cells, alpha degrees) from ``elfes_reading``'s values, column ``k`` of ``c``."""
     angular = 1.0 - alpha * alpha * c[6, k]  # E_a = O_a, 1 - (alpha / half_beam)^2
     d = abs(r - c[0, k])
@@ -73,7 +74,7 @@ def elfes_cell(r, alpha, c, k):
 
 
 @dataclass(frozen=True)
-class ElfesModel:
+class ElfesModel(SensorModel):
     """Moravec and Elfes' model (1985), mapped to one P(s|O) per cell (see the module).
 
     Parameters
@@ -97,33 +98,6 @@ class ElfesModel:
     occupied_weight: float = 0.96
 
     name = "elfes"
-
-    def __post_init__(self) -> None:
-        check_parameters(self)  # the entry's constraints: written once, below
-
-    @property
-    def cone_deg(self) -> float:
-        return self.half_beam
-
-    @property
-    def region1_halfwidth(self) -> float:
-        return self.epsilon
-
-    def params(self) -> np.ndarray:
-        return np.array([self.half_beam, self.epsilon, self.r_min, self.empty_weight, self.occupied_weight],
-                        dtype=np.float64)
-
-
-@njit(cache=True)
-def kernel_reading(params, s, free, out):
-    """``elfes_reading`` as the map kernels call it (the registry's signature)."""
-    elfes_reading(s, free, params[0], params[1], params[2], params[3], params[4], out)
-
-
-@njit(cache=True)
-def kernel_cell(coefficients, k, r, alpha):
-    """``elfes_cell`` as the map kernels call it."""
-    return elfes_cell(r, alpha, coefficients, k)
 
 
 WEIGHTS = "ours: bounds P(s|O) to [0.02, 0.98], P1 and P4 of the paper's Figure 6"
@@ -151,5 +125,5 @@ ENTRY = register(ModelEntry(
         constraint("0 < occupied_weight < 1", "occupied_weight",
                    lambda v: (v["occupied_weight"] > 0) & (v["occupied_weight"] < 1)),
     ),
-    extent=lambda v: (v["half_beam"], v["epsilon"]), reading=kernel_reading, cell=kernel_cell, n_coefficients=9,
+    extent=lambda v: (v["half_beam"], v["epsilon"]), reading=elfes_reading, cell=elfes_cell, n_coefficients=9,
 ))

@@ -39,7 +39,8 @@ import numpy as np
 from numba import njit
 
 from .mrpt_raster import raster
-from .registry import ModelEntry, Parameter, check_parameters, constraint, register
+from .base import SensorModel
+from .registry import ModelEntry, Parameter, constraint, register
 
 LOGODD_K = 16.0  # CLogOddsGridMapLUT: integer log-odds per unit of logit
 P2L_TABLE_SIZE = 127  # logoddscell_traits<int8_t>::P2LTABLE_SIZE
@@ -63,12 +64,13 @@ def _probability(level):
 
 
 @njit(cache=True)
-def mrpt_reading(occupancy_certainty, freeness_certainty, out):
+def mrpt_reading(params, s, free, out):
     """Write into ``out`` the log-odds levels of one triangle and one chord update (insert.cpp:60-71).
 
-    A freeness certainty of 0 means "as ``occupancy_certainty``", as in MRPT. The levels do
-    not depend on the range: the raster decided the cells.
+    A freeness certainty of 0 means "as the occupancy one", as in MRPT. The levels do
+    not depend on the range (``s``, ``free``): the raster decided the cells.
     """
+    occupancy_certainty, freeness_certainty = params[1], params[2]
     if freeness_certainty == 0.0:
         freeness_certainty = occupancy_certainty
     out[0] = max(1.0, p2l(freeness_certainty))
@@ -76,13 +78,13 @@ def mrpt_reading(occupancy_certainty, freeness_certainty, out):
 
 
 @njit(cache=True)
-def mrpt_cell(chord_hits, triangle_hits, c, k):
+def mrpt_cell(c, k, chord_hits, triangle_hits):
     """P(s|O) of a cell the raster updated ``chord_hits`` and ``triangle_hits`` times, from column ``k`` of ``c``."""
     return _probability(chord_hits * c[1, k] - triangle_hits * c[0, k])
 
 
 @dataclass(frozen=True)
-class MrptModel:
+class MrptModel(SensorModel):
     """MRPT's insertion of a range reading (see the module), with its insertion options.
 
     Parameters
@@ -107,36 +109,6 @@ class MrptModel:
     centred_cone: float = 0.0
 
     name = "mrpt"
-
-    def __post_init__(self) -> None:
-        check_parameters(self)  # the entry's constraints: written once, below
-
-    @property
-    def cone_deg(self) -> float:
-        """The cone's half-width, wherever MRPT aims it: what a sweep's observable truth takes as the
-        beam (the off-centre aim is MRPT's, not the sonar's). The raster needs no table rows."""
-        return self.half_aperture
-
-    @property
-    def region1_halfwidth(self) -> float:
-        """How far beyond the echo the chord's cells reach: the diagonal of a cell."""
-        return math.sqrt(2.0)
-
-    def params(self) -> np.ndarray:
-        return np.array([self.half_aperture, self.max_occupancy_update_certainty,
-                         self.max_freeness_update_certainty, self.centred_cone], dtype=np.float64)
-
-
-@njit(cache=True)
-def kernel_reading(params, s, free, out):
-    """``mrpt_reading`` as the map kernels call it (the registry's signature)."""
-    mrpt_reading(params[1], params[2], out)
-
-
-@njit(cache=True)
-def kernel_cell(coefficients, k, r, alpha):
-    """``mrpt_cell`` as the map kernels call it, on the rows of ``mrpt_raster.raster``."""
-    return mrpt_cell(r, alpha, coefficients, k)
 
 
 ENTRY = register(ModelEntry(
@@ -165,7 +137,10 @@ ENTRY = register(ModelEntry(
         constraint("centred_cone is 0 (MRPT's cone) or 1 (centred)", "centred_cone",
                    lambda v: (v["centred_cone"] == 0) | (v["centred_cone"] == 1)),
     ),
+    # the cone wherever MRPT aims it (what a sweep's observable truth takes as the beam: the
+    # off-centre aim is MRPT's, not the sonar's); the chord's cells reach a cell's diagonal
+    # beyond the echo. The raster needs no table rows.
     extent=lambda v: (v["half_aperture"], np.full(np.shape(v["half_aperture"]), math.sqrt(2.0))),
-    reading=kernel_reading, cell=kernel_cell, n_coefficients=2,
+    reading=mrpt_reading, cell=mrpt_cell, n_coefficients=2,
     raster=raster, raster_key=lambda m: (m.half_aperture, m.centred_cone),
 ))

@@ -4,21 +4,21 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit
 
-from .evaluate import evaluate
-from .registry import EPS, ModelEntry, Parameter, check_parameters, constraint, length_constraint, register
+from .base import SensorModel
+from .registry import EPS, ModelEntry, Parameter, constraint, length_constraint, register
 
 
 @njit(cache=True)
-def proposed_reading(s, free, p1, p2, p3, p4, p5, out):
+def proposed_reading(params, s, free, out):
     """Write into ``out`` what every cell of one reading (range ``s`` cells) shares.
 
     ``free`` marks a max-range reading kept as empty-space evidence: Region 2 runs up
     to s and there is no Region 1. Precomputing per reading keeps divisions out of the
     per-cell loop of the map kernel.
     """
+    p1, p2, p3, p4, p5 = params[0], params[1], params[2], params[3], params[4]
     region1 = -1.0 if free else p3
     edge = s if free else s - p3  # Region 2 is 0 <= r < edge (none if edge <= 0)
     out[0] = s
@@ -33,7 +33,7 @@ def proposed_reading(s, free, p1, p2, p3, p4, p5, out):
 
 
 @njit(cache=True)
-def proposed_cell(r, alpha, c, k):
+def proposed_cell(c, k, r, alpha):
     """P(s|O) of a cell at distance r (cells) and angle alpha (degrees), from ``proposed_reading``'s values, column ``k`` of ``c``.
 
     Both regions' values are computed and one is selected, without a branch, so that the
@@ -49,7 +49,7 @@ def proposed_cell(r, alpha, c, k):
 
 
 @dataclass(frozen=True)
-class ParameterizedModel:
+class ParameterizedModel(SensorModel):
     """The proposed model. Defaults are the paper's Figure 6 set.
 
     Parameters
@@ -75,36 +75,6 @@ class ParameterizedModel:
 
     name = "proposed"
 
-    def __post_init__(self) -> None:
-        check_parameters(self)  # the entry's constraints: written once, below
-
-    @property
-    def cone_deg(self) -> float:
-        return self.p5
-
-    @property
-    def region1_halfwidth(self) -> float:
-        return self.p3
-
-    def params(self) -> np.ndarray:
-        return np.array([self.p1, self.p2, self.p3, self.p4, self.p5], dtype=np.float64)
-
-    def p_occupied(self, r, alpha, s, free=False) -> np.ndarray:
-        """P(s|O) with broadcasting: r and s in cells, alpha in degrees (0 <= alpha <= 180)."""
-        return evaluate(self.name, self.params(), r, alpha, s, free)
-
-
-@njit(cache=True)
-def kernel_reading(params, s, free, out):
-    """``proposed_reading`` as the map kernels call it (the registry's signature)."""
-    proposed_reading(s, free, params[0], params[1], params[2], params[3], params[4], out)
-
-
-@njit(cache=True)
-def kernel_cell(coefficients, k, r, alpha):
-    """``proposed_cell`` as the map kernels call it."""
-    return proposed_cell(r, alpha, coefficients, k)
-
 
 FIGURE_6 = "authors: the paper's Figure 6, right (its 'arbitrary' set)"  # the registry's source
 
@@ -128,5 +98,5 @@ ENTRY = register(ModelEntry(
         constraint("p1 <= 0.5 - p2", "p1 p2", lambda v: v["p1"] <= 0.5 - v["p2"] + EPS),
         constraint("0.5 + p2 <= p4", "p4 p2", lambda v: 0.5 + v["p2"] <= v["p4"] + EPS),
     ),
-    extent=lambda v: (v["p5"], v["p3"]), reading=kernel_reading, cell=kernel_cell, n_coefficients=9,
+    extent=lambda v: (v["p5"], v["p3"]), reading=proposed_reading, cell=proposed_cell, n_coefficients=9,
 ))

@@ -5,7 +5,8 @@ parameters (defaults, units, figure labels, which come from the log or grid), th
 constraints a sweep checks on every point, the cone and Region-1 extent the geometry
 table must serve, and its compiled per-reading and per-cell functions with the number of
 coefficients they pass between them. Adding a model is one module that defines those
-and calls :func:`register`; a model in another installed package names that module (or
+and calls :func:`register`, its class a dataclass of the parameters on
+:class:`~.base.SensorModel` (which derives the rest from the entry); a model in another installed package names that module (or
 its entry) under the ``sonargrid.models`` entry-point group, and :func:`discover` loads
 it wherever ``sonargrid_cli.models`` is imported (the CLI, every worker process).
 

@@ -32,18 +32,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit
 
-from .registry import ModelEntry, Parameter, check_parameters, constraint, length_constraint, register
+from .base import SensorModel
+from .registry import ModelEntry, Parameter, constraint, length_constraint, register
 
 
 @njit(cache=True)
-def ros_reading(s, free, max_angle, phi_v, resolution, max_range, out):
+def ros_reading(params, s, free, out):
     """Write into ``out`` what every cell of one reading (range ``s`` cells) shares.
 
     ``max_range`` only bounds the band (``region1_halfwidth``); it is not used here.
     """
+    max_angle, phi_v, resolution = params[0], params[1], params[2]
     band = resolution * s  # the layer's delta * r, in cells
     out[0] = s
     out[1] = s - 2.0 * band  # near zone is r < this
@@ -57,7 +58,7 @@ def ros_reading(s, free, max_angle, phi_v, resolution, max_range, out):
 
 
 @njit(cache=True)
-def ros_cell(r, alpha, c, k):
+def ros_cell(c, k, r, alpha):
     """P(s|O) of a cell (r cells, alpha degrees) from ``ros_reading``'s values, column ``k`` of ``c``."""
     a = alpha * c[7, k]
     if a > 1.0:
@@ -77,7 +78,7 @@ def ros_cell(r, alpha, c, k):
 
 
 @dataclass(frozen=True)
-class RosRangeModel:
+class RosRangeModel(SensorModel):
     """``range_sensor_layer``'s model; ``resolution`` and ``max_range`` are the grid's and the log's.
 
     Parameters
@@ -101,32 +102,6 @@ class RosRangeModel:
 
     name = "ros"
 
-    def __post_init__(self) -> None:
-        check_parameters(self)  # the entry's constraints: written once, below
-
-    @property
-    def cone_deg(self) -> float:
-        return self.max_angle
-
-    @property
-    def region1_halfwidth(self) -> float:
-        return self.resolution * self.max_range
-
-    def params(self) -> np.ndarray:
-        return np.array([self.max_angle, self.phi_v, self.resolution, self.max_range], dtype=np.float64)
-
-
-@njit(cache=True)
-def kernel_reading(params, s, free, out):
-    """``ros_reading`` as the map kernels call it (the registry's signature)."""
-    ros_reading(s, free, params[0], params[1], params[2], params[3], out)
-
-
-@njit(cache=True)
-def kernel_cell(coefficients, k, r, alpha):
-    """``ros_cell`` as the map kernels call it."""
-    return ros_cell(r, alpha, coefficients, k)
-
 
 ENTRY = register(ModelEntry(
     name="ros", cone_parameter="max_angle", cls=RosRangeModel, title="ROS range_sensor_layer",
@@ -148,5 +123,5 @@ ENTRY = register(ModelEntry(
         constraint("max_range > 0", "max_range", lambda v: v["max_range"] > 0),
         length_constraint("max_range"),
     ),
-    extent=lambda v: (v["max_angle"], v["resolution"] * v["max_range"]), reading=kernel_reading, cell=kernel_cell, n_coefficients=9,
+    extent=lambda v: (v["max_angle"], v["resolution"] * v["max_range"]), reading=ros_reading, cell=ros_cell, n_coefficients=9,
 ))

@@ -4,20 +4,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
 from numba import njit
 
-from .evaluate import evaluate
-from .registry import ModelEntry, Parameter, check_parameters, constraint, length_constraint, register
+from .base import SensorModel
+from .registry import ModelEntry, Parameter, constraint, length_constraint, register
 
 
 @njit(cache=True)
-def standard_reading(s, free, beta, tolerance, max_occupied, max_range, out):
+def standard_reading(params, s, free, out):
     """Write into ``out`` what every cell of one reading (range ``s`` cells) shares.
 
     ``free`` (a max-range reading kept as empty evidence) gives Region 2 up to s and
     no Region 1.
     """
+    beta, tolerance, max_occupied, max_range = params[0], params[1], params[2], params[3]
     out[0] = s
     out[1] = -1.0 if free else tolerance
     out[2] = s if free else s - tolerance  # Region 2 is r < this
@@ -29,7 +29,7 @@ def standard_reading(s, free, beta, tolerance, max_occupied, max_range, out):
 
 
 @njit(cache=True)
-def standard_cell(r, alpha, c, k):
+def standard_cell(c, k, r, alpha):
     """P(s|O) of a cell (r cells, alpha degrees) from ``standard_reading``'s values, column ``k`` of ``c``.
 
     Region 1 peaks at its near edge, and P(s|O) is exactly 0 at r = 0 on the axis:
@@ -46,7 +46,7 @@ def standard_cell(r, alpha, c, k):
 
 
 @dataclass(frozen=True)
-class StandardModel:
+class StandardModel(SensorModel):
     """Murphy's model; ``max_range`` (cells) defaults to the log's maximum range.
 
     Parameters
@@ -68,36 +68,6 @@ class StandardModel:
 
     name = "standard"
 
-    def __post_init__(self) -> None:
-        check_parameters(self)  # the entry's constraints: written once, below
-
-    @property
-    def cone_deg(self) -> float:
-        return self.beta
-
-    @property
-    def region1_halfwidth(self) -> float:
-        return self.tolerance
-
-    def params(self) -> np.ndarray:
-        return np.array([self.beta, self.tolerance, self.max_occupied, self.max_range], dtype=np.float64)
-
-    def p_occupied(self, r, alpha, s, free=False) -> np.ndarray:
-        """P(s|O) with broadcasting: r, s in cells, alpha in degrees (0 <= alpha <= 180)."""
-        return evaluate(self.name, self.params(), r, alpha, s, free)
-
-
-@njit(cache=True)
-def kernel_reading(params, s, free, out):
-    """``standard_reading`` as the map kernels call it (the registry's signature)."""
-    standard_reading(s, free, params[0], params[1], params[2], params[3], out)
-
-
-@njit(cache=True)
-def kernel_cell(coefficients, k, r, alpha):
-    """``standard_cell`` as the map kernels call it."""
-    return standard_cell(r, alpha, coefficients, k)
-
 
 FIGURE_6_LEFT = "authors (the paper): Figure 6, left: Beta 15, Tolerance 1.0, Max_occupied 0.98"  # the registry's source
 
@@ -118,5 +88,5 @@ ENTRY = register(ModelEntry(
         constraint("max_range > 0", "max_range", lambda v: v["max_range"] > 0),
         length_constraint("max_range"),
     ),
-    extent=lambda v: (v["beta"], v["tolerance"]), reading=kernel_reading, cell=kernel_cell, n_coefficients=8,
+    extent=lambda v: (v["beta"], v["tolerance"]), reading=standard_reading, cell=standard_cell, n_coefficients=8,
 ))

@@ -13,7 +13,8 @@ tables: the case's wall time less its batches' time over the two threads it ran 
 followed by its sweep batches, all independent. A list scheduler (longest ready task
 first, on the earliest free worker, each task paying the scheduler's per-task overhead)
 gives the wall time on N workers. The projection on the measured study's own machine
-(2 workers) is printed beside its measured wall time: the model's check.
+(2 workers) is printed beside its measured wall time: the model's check. Then the same
+tasks as ``sonargrid study --backend dask --cases-at-once K`` runs them (:func:`schedule_tool`).
 
 ``--measure-overhead`` times 400 empty tasks on a local Dask cluster of two worker
 processes on the loopback (127.0.0.1) and uses that overhead per task.
@@ -34,6 +35,7 @@ from machine import print_machine
 #: only their proportions are used (the phase's measured time is shared out by them).
 SIMULATION_SHARE = {"paper-room": 2.0, "corridor": 1.9, "office": 5.15, "lab": 25.8, "hall": 1.3}
 WORKERS = (1, 2, 8, 32, 128)
+CASES_AT_ONCE = (1, 2, 4, 8, 15)
 
 
 def tasks_of(run_dir: Path):
@@ -84,6 +86,30 @@ def schedule(simulation, cases, workers: int, overhead_s: float) -> float:
     return max(end, max((r for r, _ in prepared), default=0.0))
 
 
+def schedule_tool(simulation, cases, workers: int, overhead_s: float, cases_at_once: int) -> float:
+    """The wall time as ``sonargrid study --backend dask --cases-at-once K`` runs the graph: every run
+    simulated first, on the cluster's ``workers``; then at most K cases at a time, in the study's
+    order, each prepared in the client process (off the cluster) and its batches queued to the
+    workers in the order they are submitted; a case's slot frees when its last batch ends."""
+    free = [0.0] * workers
+    for _, cost in sorted(simulation, key=lambda t: -t[1]):
+        heapq.heappush(free, heapq.heappop(free) + cost + overhead_s)
+    simulated = max(free)
+    free = [simulated] * workers
+    slots = [simulated] * cases_at_once  # when each of the K case slots is next free
+    end = simulated
+    for _, prep, costs in cases:
+        ready = heapq.heappop(slots) + prep
+        finish = ready
+        for cost in sorted(costs, reverse=True):
+            begin = max(heapq.heappop(free), ready)
+            heapq.heappush(free, begin + cost + overhead_s)
+            finish = max(finish, begin + cost + overhead_s)
+        heapq.heappush(slots, finish)
+        end = max(end, finish)
+    return end
+
+
 def measure_overhead(n_tasks: int = 400) -> float:
     """Seconds of scheduling per task on a loopback cluster of two worker processes."""
     from dask.distributed import Client, LocalCluster
@@ -112,10 +138,16 @@ def main() -> None:
           f"{work:.0f} s of task time); overhead {overhead * 1000:.1f} ms per task"
           f"{' (measured on a loopback Dask cluster)' if args.measure_overhead else ''}")
     longest = max([s for _, s in simulation] + [p + max(c, default=0.0) for _, p, c in cases])
+    print("one pool for every task (the runs simulated on the workers too):")
     for n in WORKERS:
         wall = schedule(simulation, cases, n, overhead)
         note = f"  (measured on this study's machine: {measured:.0f} s)" if n == 2 else ""
         print(f"{n:>4} workers: {wall:7.1f} s wall, {work / (n * wall):.0%} busy{note}")
+    print(f"as sonargrid study --backend dask runs it (all runs simulated before the sweeps, cases prepared "
+          f"by the client), wall s by --cases-at-once {', '.join(map(str, CASES_AT_ONCE))}:")
+    for n in WORKERS[2:]:
+        walls = [schedule_tool(simulation, cases, n, overhead, k) for k in CASES_AT_ONCE]
+        print(f"{n:>4} workers: " + "  ".join(f"{w:7.1f}" for w in walls))
     print(f"critical path (the longest simulated run, or a case's preparation and its longest batch): {longest:.1f} s")
 
 

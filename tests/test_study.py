@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import json
+import signal
+import subprocess
+import sys
+import time
 
 import numpy as np
 import pandas as pd
@@ -187,26 +191,74 @@ def test_a_scheduler_without_the_dask_backend_is_refused_before_any_work(tmp_pat
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.slow
-def test_a_study_on_a_loopback_dask_cluster_gives_the_threads_study(tmp_path, monkeypatch):
-    distributed = pytest.importorskip("distributed")
+def _tiny_study(tmp_path, seeds=(4,), p5="[6, 20]", p2="[0.05, 0.2]"):
+    """A study of the bundled room with a short drive and a small sweep, in ``tmp_path``."""
     drive = tmp_path / "short.yaml"
     drive.write_text("start_pose: [1.0, 2.0, 0.0]\nsegments:\n  - {forward_mm: 1200, speed_mm_s: 300}\n")
     sweep = tmp_path / "sweep.yaml"
-    sweep.write_text("model: proposed\ngrid: {resolution: 0.1}\nparameters:\n  p4: 0.98\n  p1: '1 - p4'\n"
-                     "  p2: [0.05, 0.2]\n  p3: 0.5\n  p5: [6, 20]\n")
+    sweep.write_text(f"model: proposed\ngrid: {{resolution: 0.1}}\nparameters:\n  p4: 0.98\n  p1: '1 - p4'\n"
+                     f"  p2: {p2}\n  p3: 0.5\n  p5: {p5}\n")
     study = tmp_path / "study.yaml"
     study.write_text(f"name: tiny\nworlds:\n  - {{world: {PAPER_RUN_DIR / 'world.yaml'}, drive: short.yaml, "
-                     f"name: room}}\nseeds: [4]\nsweep: sweep.yaml\njobs: 1\n")
+                     f"name: room}}\nseeds: {list(seeds)}\nsweep: sweep.yaml\njobs: 1\n")
+    return study
+
+
+@pytest.mark.slow
+def test_a_study_on_a_loopback_dask_cluster_gives_the_threads_study(tmp_path, monkeypatch):
+    """Two cases at once on one client of a loopback cluster: the rows of the cases one by one on threads."""
+    distributed = pytest.importorskip("distributed")
+    study = _tiny_study(tmp_path, seeds=(4, 5))
     monkeypatch.chdir(tmp_path)
     assert run_cli("study", study, "--out", "threads", "--quiet").exit_code == 0
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
                                   dashboard_address=None) as cluster:
         result = run_cli("study", study, "--out", "dask", "--quiet", "--backend", "dask",
-                         "--scheduler", cluster.scheduler_address)
+                         "--scheduler", cluster.scheduler_address, "--cases-at-once", "2")
     assert result.exit_code == 0, result.output
+    assert "sweeping 2 cases, 2 at once" in result.output
     got, want = pd.read_csv(tmp_path / "dask" / "cases.csv"), pd.read_csv(tmp_path / "threads" / "cases.csv")
-    assert set(got["case"]) == {"room/seed-4"}
-    manifest = json.loads((tmp_path / "dask" / "room" / "seed-4" / "sweep" / "manifest.json").read_text())
-    assert manifest["backend"] == "dask"  # the case's sweep ran its batches on the cluster
+    assert set(got["case"]) == {"room/seed-4", "room/seed-5"}
+    for seed in (4, 5):
+        manifest = json.loads((tmp_path / "dask" / "room" / f"seed-{seed}" / "sweep" / "manifest.json").read_text())
+        assert manifest["backend"] == "dask"  # the case's sweep ran its batches on the cluster
     pd.testing.assert_frame_equal(got, want)
+
+
+@pytest.mark.slow
+def test_cases_at_once_on_threads_give_the_cases_one_by_one(tmp_path, monkeypatch):
+    study = _tiny_study(tmp_path, seeds=(4, 5, 6))
+    monkeypatch.chdir(tmp_path)
+    assert run_cli("study", study, "--out", "one", "--quiet").exit_code == 0
+    result = run_cli("study", study, "--out", "three", "--quiet", "--cases-at-once", "3")
+    assert result.exit_code == 0, result.output
+    assert sorted(line.split(":")[0].split("] ")[1] for line in result.output.splitlines()
+                  if line.startswith("[")) == ["room/seed-4", "room/seed-5", "room/seed-6"]
+    for name in ("cases.csv", "task_cases.csv"):
+        pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "three" / name), pd.read_csv(tmp_path / "one" / name))
+
+
+@pytest.mark.slow
+def test_cases_at_once_interrupted_keep_their_chunks_and_resume_to_the_same_study(tmp_path):
+    """SIGINT while two cases sweep side by side: exit 130, both sweeps stop (marked interrupted, their
+    chunks kept); the same command finishes the study, whose rows equal a study run in one go."""
+    study = _tiny_study(tmp_path, seeds=(4, 5, 6), p5="[6, 10, 15, 20, 30, 40]", p2="[0.05, 0.1, 0.15, 0.2]")
+    assert run_cli("study", study, "--out", tmp_path / "whole", "--quiet").exit_code == 0
+    out = tmp_path / "cut"
+    command = [sys.executable, "-m", "sonargrid_cli", "study", str(study), "--out", str(out), "--quiet",
+               "--cases-at-once", "2"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.monotonic() + 120
+    while not list(out.glob("room/seed-*/sweep/chunks/*.parquet")) and proc.poll() is None:
+        assert time.monotonic() < deadline, "no chunk written"
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    output, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, output
+    assert "interrupted: run the same command again" in output
+    statuses = {json.loads(m.read_text())["status"] for m in out.glob("room/seed-*/sweep/manifest.json")}
+    assert "interrupted" in statuses and not (out / "cases.csv").exists()
+    again = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stdout + again.stderr
+    for name in ("cases.csv", "task_cases.csv"):
+        pd.testing.assert_frame_equal(pd.read_csv(out / name), pd.read_csv(tmp_path / "whole" / name))

@@ -369,9 +369,9 @@ def test_threads_compile_in_worker_processes_only_when_the_cache_is_cold(tmp_pat
     entered = []
     backend = runner._backend
 
-    def recording(name, scheduler, jobs):
+    def recording(name, scheduler, jobs, client=None):
         entered.append(name)
-        return backend(name, scheduler, jobs)
+        return backend(name, scheduler, jobs, client)
 
     monkeypatch.setattr(runner, "_backend", recording)
     monkeypatch.setattr(compiled_cache, "is_warm", lambda names: warm)

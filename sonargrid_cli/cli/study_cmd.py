@@ -25,10 +25,14 @@ EXIT_INTERRUPTED = 130
 @click.option("--scheduler", metavar="tcp://HOST:PORT", callback=scheduler_option,
               help="dask.distributed scheduler (with --backend dask; default: a local cluster). The study "
                    "directory must be on a file system every worker reads, as for a sweep.")
+@click.option("--cases-at-once", type=click.IntRange(min=1, max=1024), default=1, show_default=True,
+              help="Cases swept side by side (one line a case instead of progress bars). On a cluster, more "
+                   "than one keeps its workers busy while a case prepares or finishes; on this machine's "
+                   "cores it gains little.")
 @click.option("--new", is_flag=True, help="Start the study over, deleting its earlier runs.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bars (the per-case lines stay).")
 @one_line_errors
-def study(config, out, jobs, backend, scheduler, new, quiet):
+def study(config, out, jobs, backend, scheduler, cases_at_once, new, quiet):
     """Simulate, sweep and judge every world and seed of a study (CONFIG, default configs/study.yaml).
 
     For each world (with its drive) and seed: two simulated runs, the study's sweep
@@ -44,7 +48,7 @@ def study(config, out, jobs, backend, scheduler, new, quiet):
       sonargrid study                      # 5 worlds x 3 seeds, the paper's sweep in each
       sonargrid study configs/study.yaml --out runs/study --jobs 2
       sonargrid study configs/study-peers.yaml   # every model x fusion rule in every world
-      sonargrid study --backend dask --scheduler tcp://scheduler-host:8786   # the cases' batches on a cluster
+      sonargrid study --backend dask --scheduler tcp://scheduler-host:8786 --cases-at-once 4
     """
     from ..study import load_study, run_study
     from ..study.write import write_study
@@ -54,7 +58,7 @@ def study(config, out, jobs, backend, scheduler, new, quiet):
     cfg = load_study(config or DEFAULT_STUDY)
     try:
         outcome = run_study(cfg, out, jobs, new, progress=not quiet, echo=lambda m: click.echo(m, err=True),
-                            backend=backend, scheduler=scheduler)
+                            backend=backend, scheduler=scheduler, cases_at_once=cases_at_once)
     except KeyboardInterrupt:
         click.echo("interrupted: run the same command again to finish the study", err=True)
         raise SystemExit(EXIT_INTERRUPTED) from None

@@ -7,6 +7,7 @@ the seed and the sweep resumes, so an interrupted study is finished by the same 
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -137,9 +138,11 @@ def _simulate_run(case: StudyCase, case_dir: Path, robot, run: int, materials: d
     return time.perf_counter() - started
 
 
-def simulate_cases(cases, out_dir: Path, robot, n_jobs: int, echo=print, materials: dict | None = None) -> float:
+def simulate_cases(cases, out_dir: Path, robot, n_jobs: int, echo=print, materials: dict | None = None,
+                   client=None) -> float:
     """Every run of ``cases`` not yet simulated (same seed: same runs), on ``n_jobs`` worker
-    processes at once, and each case's copy of its world; returns the wall time.
+    processes at once (or on the workers of the dask ``client``), and each case's copy of its
+    world; returns the wall time.
 
     The simulator runs in Python and numpy, one core a run, so the runs of all cases are
     shared out to the workers before any sweep starts (a case's two runs in parallel, and
@@ -157,18 +160,33 @@ def simulate_cases(cases, out_dir: Path, robot, n_jobs: int, echo=print, materia
         return 0.0
     started = time.perf_counter()
     workers = max(1, min(n_jobs, len(todo)))
-    echo(f"simulating {len(todo)} runs on {workers} worker process{'es' if workers > 1 else ''}")
-    if workers == 1:
+    if client is None and workers == 1:
+        echo(f"simulating {len(todo)} runs on 1 worker process")
         for case, case_dir, k in todo:
             _simulate_run(case, case_dir, robot, k, materials)
-    else:
-        from joblib import Parallel, delayed
+        return time.perf_counter() - started
+    from joblib import Parallel, delayed, parallel_config
 
-        tasks = (delayed(_simulate_run)(case, case_dir, robot, k, materials) for case, case_dir, k in todo)
-        for done, _ in enumerate(Parallel(n_jobs=workers, backend="loky", return_as="generator")(tasks), 1):
+    if client is None:
+        echo(f"simulating {len(todo)} runs on {workers} worker processes")
+        where = parallel_config(backend="loky", n_jobs=workers)
+    else:
+        echo(f"simulating {len(todo)} runs on the dask cluster")
+        where = parallel_config(backend="dask", client=client)
+    tasks = (delayed(_simulate_run)(case, case_dir, robot, k, materials) for case, case_dir, k in todo)
+    with where:
+        for done, _ in enumerate(Parallel(return_as="generator_unordered")(tasks), 1):
             if done % max(1, len(todo) // 10) == 0 or done == len(todo):
                 echo(f"  simulated {done} of {len(todo)} runs ({time.perf_counter() - started:.0f} s)")
     return time.perf_counter() - started
+
+
+def _sweep_setting(template: Path, key: str) -> str | None:
+    """The study's sweep config's ``backend`` or ``scheduler`` (each case's sweep would take it;
+    a wrong value is the case's sweep config's error, reported there)."""
+    data = read_yaml_file(template, "sweep config") or {}
+    value = data.get(key) if isinstance(data, dict) else None
+    return value if isinstance(value, str) else None
 
 
 def sweep_config_for(template: Path, case_dir: Path, case: StudyCase):
@@ -191,42 +209,49 @@ def sweep_config_for(template: Path, case_dir: Path, case: StudyCase):
 
 def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int | None = None,
               new: bool = False, progress: bool = True, echo=print, backend: str | None = None,
-              scheduler: str | None = None) -> StudyOutcome:
+              scheduler: str | None = None, cases_at_once: int = 1) -> StudyOutcome:
     """Simulate, sweep and judge every case of ``config``; returns the rows and the table.
 
     Each case's sweep runs on ``backend`` (and ``scheduler``), as ``sonargrid sweep`` does:
-    on a dask cluster the batches of the case spread over its workers."""
-    from ..sweep import run_sweep
+    on a dask cluster the batches of the case spread over its workers. ``cases_at_once``
+    sweeps run side by side (each in a thread of this process, on one dask client for all
+    of them with the dask backend), so that a cluster's workers take the next case's
+    batches while a case prepares or finishes; the rows are the same whatever it is.
+    """
+    from ..sweep.runner import dask_client, interrupt_guard
 
+    if cases_at_once < 1:
+        raise ValueError(f"cases_at_once must be >= 1 (got {cases_at_once})")
     started = time.perf_counter()
     # absolute: the sweep configs made here resolve relative paths against the template's folder
     out_dir = Path(os.path.abspath(out_dir if out_dir is not None else Path("runs") / config.name))
     _open(out_dir, config, new)
     robot = load_robot(config.robot)
     cases = config.cases()
+    n_jobs = jobs or config.jobs or os.cpu_count() or 1
+    backend = backend or _sweep_setting(config.sweep, "backend") or "threads"
+    scheduler = scheduler or _sweep_setting(config.sweep, "scheduler")
+    # one client for the whole study on a cluster: its runs are simulated there too
+    with dask_client(scheduler, n_jobs) if backend == "dask" else contextlib.nullcontext() as client:
+        simulation_s = simulate_cases(cases, out_dir, robot, n_jobs, echo, config.materials, client)
+        if simulation_s:
+            _record_seconds(out_dir, SIMULATION, simulation_s, add=True)
+        sweep_case = _CaseSweeper(config, out_dir, jobs or config.jobs, backend, scheduler, progress, client)
+        with interrupt_guard():
+            if cases_at_once == 1 or len(cases) == 1:
+                outcomes = _one_by_one(cases, sweep_case, out_dir, echo)
+            else:
+                outcomes = _at_once(cases, sweep_case, out_dir, echo, cases_at_once)
     rows: list[dict] = []
     task: list[dict] = []
     peer: list[dict] = []
     chosen = None  # the peers' selectors, fixed by the first case's columns
-    interrupted = False
-    simulation_s = simulate_cases(cases, out_dir, robot, jobs or config.jobs or os.cpu_count() or 1, echo,
-                                  config.materials)
-    if simulation_s:
-        _record_seconds(out_dir, SIMULATION, simulation_s, add=True)
-    sweeps_started = time.perf_counter()
-    for i, case in enumerate(cases, 1):
-        case_dir = out_dir / case.world_name / f"seed-{case.seed}"
-        elapsed = time.perf_counter() - sweeps_started
-        eta = "" if i == 1 else f", about {elapsed / (i - 1) * (len(cases) - i + 1):.0f} s to go"
-        echo(f"[{i}/{len(cases)}] {case.label}: sweep ({elapsed:.0f} s so far{eta})")
-        case_started = time.perf_counter()
-        sweep = sweep_config_for(config.sweep, case_dir, case)
-        outcome = run_sweep(sweep, case_dir / "sweep", jobs or config.jobs, backend, scheduler, progress=progress)
-        if outcome.n_computed:
-            _record_seconds(out_dir, case.label, time.perf_counter() - case_started)
+    interrupted = len(outcomes) < len(cases)  # the helpers stop at the first case not finished
+    for case, (sweep, outcome) in zip(cases, outcomes):  # in the study's order, however they ran
         if outcome.interrupted:
             interrupted = True
             break
+        case_dir = out_dir / case.world_name / f"seed-{case.seed}"
         if outcome.n_failed:
             raise InputError(case_dir / "sweep", f"{outcome.n_failed} points failed: see the 'error' column "
                              "of results.parquet")
@@ -240,3 +265,88 @@ def run_study(config: StudyConfig, out_dir: str | Path | None = None, jobs: int 
     table = across(rows) if rows else pd.DataFrame()
     return StudyOutcome(out_dir, len(cases), rows_frame, table, time.perf_counter() - started, interrupted,
                         pd.DataFrame(task), across_task(task), pd.DataFrame(peer))
+
+
+@dataclass(frozen=True)
+class _CaseSweeper:
+    """One case's sweep, as every case of the study runs it: ``(sweep config, outcome, seconds)``."""
+
+    config: StudyConfig
+    out_dir: Path
+    jobs: int | None
+    backend: str | None
+    scheduler: str | None
+    progress: bool
+    client: object = None  # the study's dask client, shared by its cases
+
+    def __call__(self, case: StudyCase, progress: bool | None = None):
+        from ..sweep import run_sweep
+
+        started = time.perf_counter()
+        case_dir = self.out_dir / case.world_name / f"seed-{case.seed}"
+        sweep = sweep_config_for(self.config.sweep, case_dir, case)
+        outcome = run_sweep(sweep, case_dir / "sweep", self.jobs, self.backend, self.scheduler,
+                            progress=self.progress if progress is None else progress, client=self.client)
+        return sweep, outcome, time.perf_counter() - started
+
+
+def _one_by_one(cases, sweep_case: _CaseSweeper, out_dir: Path, echo) -> list:
+    """Each case's sweep in turn, in this thread: ``[(sweep config, outcome), ...]`` in the
+    study's order, up to the first interrupted one."""
+    outcomes = []
+    sweeps_started = time.perf_counter()
+    for i, case in enumerate(cases, 1):
+        elapsed = time.perf_counter() - sweeps_started
+        eta = "" if i == 1 else f", about {elapsed / (i - 1) * (len(cases) - i + 1):.0f} s to go"
+        echo(f"[{i}/{len(cases)}] {case.label}: sweep ({elapsed:.0f} s so far{eta})")
+        sweep, outcome, seconds = sweep_case(case)
+        if outcome.n_computed:
+            _record_seconds(out_dir, case.label, seconds)
+        outcomes.append((sweep, outcome))
+        if outcome.interrupted:
+            break
+    return outcomes
+
+
+def _at_once(cases, sweep_case: _CaseSweeper, out_dir: Path, echo, at_once: int) -> list:
+    """Up to ``at_once`` cases' sweeps side by side, each in a thread (no progress bars: a line
+    per case). As :func:`_one_by_one` returns. Interrupted
+    (or a case failing), every running sweep stops at its next chunk and no other case begins."""
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    from ..sweep.runner import stop_sweeps, sweeps_stopping
+
+    sweeps_started = time.perf_counter()
+    echo(f"sweeping {len(cases)} cases, {at_once} at once")
+    outcomes: dict[int, tuple] = {}
+    with ThreadPoolExecutor(max_workers=at_once, thread_name_prefix="case") as pool:
+        def start(i):
+            return None if sweeps_stopping() else sweep_case(cases[i], progress=False)
+
+        futures = {pool.submit(start, i): i for i in range(len(cases))}
+        try:
+            for done, future in enumerate(as_completed(futures), 1):
+                i = futures[future]
+                result = future.result()
+                if result is None:
+                    continue
+                sweep, outcome, seconds = result
+                if outcome.n_computed:
+                    _record_seconds(out_dir, cases[i].label, seconds)
+                outcomes[i] = (sweep, outcome)
+                echo(f"[{done}/{len(cases)}] {cases[i].label}: "
+                     f"{'interrupted' if outcome.interrupted else 'swept'} in {seconds:.0f} s "
+                     f"({time.perf_counter() - sweeps_started:.0f} s so far)")
+        except BaseException:
+            stop_sweeps()  # the running sweeps stop at their next chunk; the rest never start
+            for future in futures:
+                future.cancel()
+            raise
+    ordered = []
+    for i in range(len(cases)):  # the study's order, up to the first case not finished
+        if i not in outcomes:
+            break
+        ordered.append(outcomes[i])
+        if outcomes[i][1].interrupted:
+            break
+    return ordered

@@ -105,28 +105,40 @@ def batch_order(pending: list[int], points: pd.DataFrame, labels: pd.DataFrame) 
     return [int(i) for i in order.index]
 
 
-#: Set by a Ctrl-C or SIGTERM during a sweep (:func:`_sigterm_as_interrupt`).
+#: Set by a Ctrl-C or SIGTERM during a sweep (:func:`interrupt_guard`).
 _INTERRUPT = threading.Event()
 
 
+def stop_sweeps() -> None:
+    """Ask every running sweep of this process to stop at its next chunk, as a signal does."""
+    _INTERRUPT.set()
+
+
+def sweeps_stopping() -> bool:
+    """Whether a signal (or :func:`stop_sweeps`) has asked the sweeps to stop."""
+    return _INTERRUPT.is_set()
+
+
 @contextlib.contextmanager
-def _sigterm_as_interrupt():
+def interrupt_guard():
     """Treat SIGTERM like Ctrl-C, so finished chunks are kept and the run is marked interrupted.
 
     Both also set :data:`_INTERRUPT`, which the result loop checks after every chunk: a
     KeyboardInterrupt raised while compiled code called back into Python (numba unpickling an
     object) can be lost there, and the sweep then ran to its end (seen in the resume test).
+    Only the main thread receives signals: a sweep in another thread (a study's cases run at
+    once, inside the study's guard) stops through the flag alone, and leaves it as it is.
     """
     def handler(signum, frame):
         _INTERRUPT.set()
         raise KeyboardInterrupt
 
-    _INTERRUPT.clear()
     try:
         previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGINT)}
     except ValueError:  # not the main thread
         yield
         return
+    _INTERRUPT.clear()
     try:
         yield
     finally:
@@ -135,7 +147,8 @@ def _sigterm_as_interrupt():
 
 
 @contextlib.contextmanager
-def _backend(backend: str, scheduler: str | None, jobs: int):
+def _backend(backend: str, scheduler: str | None, jobs: int, client=None):
+    """joblib's backend for the sweep's batches; ``client``, an open dask client to use (a study's, shared)."""
     from joblib import parallel_config
 
     if backend == "threads":  # the kernels release the GIL: threads run them side by side
@@ -146,21 +159,27 @@ def _backend(backend: str, scheduler: str | None, jobs: int):
         with parallel_config(backend="loky", n_jobs=jobs, initializer=init_worker, initargs=(os.getpid(),)):
             yield
         return
+    with dask_client(scheduler, jobs) if client is None else contextlib.nullcontext(client) as client:
+        with parallel_config(backend="dask", client=client):
+            yield
+
+
+@contextlib.contextmanager
+def dask_client(scheduler: str | None, jobs: int):
+    """A dask.distributed client of ``scheduler``, or of a local cluster of ``jobs`` worker processes
+    on 127.0.0.1 (closed on exit)."""
     try:
         from distributed import Client, LocalCluster
     except ImportError:
-        from ..errors import SonargridError
-
         raise SonargridError("the dask backend needs dask.distributed: pip install 'sonargrid[dask]'") from None
     if scheduler:
-        client = Client(scheduler, timeout="10s")
-        cluster = None
+        client, cluster = Client(scheduler, timeout="10s", set_as_default=False), None
     else:
-        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
-        client = Client(cluster)
+        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None)
+        client = Client(cluster, set_as_default=False)
     try:
-        with parallel_config(backend="dask"):
-            yield
+        yield client
     finally:
         client.close()
         if cluster is not None:
@@ -169,11 +188,15 @@ def _backend(backend: str, scheduler: str | None, jobs: int):
 
 def run_sweep(config: SweepConfig, out_dir: str | Path | None = None, jobs: int | None = None,
               backend: str | None = None, scheduler: str | None = None, save_maps: bool = False,
-              new: bool = False, progress: bool = True, task_size: int | None = None) -> SweepOutcome:
+              new: bool = False, progress: bool = True, task_size: int | None = None,
+              client=None) -> SweepOutcome:
     """Run (or resume) the sweep of ``config``; returns what was done.
 
     Results go to ``out_dir`` (default ``runs/<name>``) chunk by chunk; an interrupted
-    run is resumed by calling this again with the same config and logs.
+    run is resumed by calling this again with the same config and logs. ``client``: an
+    open dask client for the dask backend (a study shares one among the cases it runs
+    at once) instead of one made for this sweep. Run in a thread other than the main
+    one, the sweep stops at its next chunk once :func:`interrupt_guard` has seen a signal.
     """
     started = time.perf_counter()
     run_dir = Path(out_dir) if out_dir is not None else Path("runs") / config.name
@@ -185,11 +208,11 @@ def run_sweep(config: SweepConfig, out_dir: str | Path | None = None, jobs: int 
     jobs = jobs or config.jobs or os.cpu_count() or 1
     check_grid(config)
     store = RunStore(run_dir)
-    with _sigterm_as_interrupt():  # from the start: an interrupt in prepare also leaves a resumable run
+    with interrupt_guard():  # from the start: an interrupt in prepare also leaves a resumable run
         manifest = store.open(fingerprint(config), new, save_maps)  # takes the lock, writes the manifest
         try:
             return _run(store, manifest, config, run_dir, jobs, backend, scheduler, progress, task_size,
-                        started)
+                        started, client)
         finally:
             store.close()
 
@@ -228,18 +251,18 @@ def _interrupted_in_preparation(store: RunStore, manifest: dict, config: SweepCo
 
 
 def _run(store: RunStore, manifest: dict, config: SweepConfig, run_dir: Path, jobs: int, backend: str,
-         scheduler: str | None, progress: bool, task_size: int | None, started: float) -> SweepOutcome:
+         scheduler: str | None, progress: bool, task_size: int | None, started: float, client) -> SweepOutcome:
     try:
         with contextlib.ExitStack() as workers:  # whatever happens, the backend is left
             return _run_with(workers, store, manifest, config, run_dir, jobs, backend, scheduler, progress,
-                             task_size, started)
+                             task_size, started, client)
     finally:
         forget_tables(task_table_dirs(run_dir, ("a", "b")).values())
 
 
 def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, config: SweepConfig,
               run_dir: Path, jobs: int, backend: str, scheduler: str | None, progress: bool,
-              task_size: int | None, started: float) -> SweepOutcome:
+              task_size: int | None, started: float, client) -> SweepOutcome:
     from joblib import Parallel, delayed
     from tqdm import tqdm
 
@@ -247,7 +270,7 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
     built = None
     try:
         # The workers start, and import the package, while this process builds the tables.
-        workers.enter_context(_backend(backend, scheduler, jobs))
+        workers.enter_context(_backend(backend, scheduler, jobs, client))
         compile_first = tuple(sorted({run.model for run in config.runs if run.fusion == rules.BAYES.name}))
         # Threads share numba's one compiler lock with the tables' kernels: with nothing in
         # the cache yet (right after install), compile in worker processes, side by side.
@@ -281,6 +304,8 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
         )
         store.write_manifest(manifest)
         del inputs  # the workers memory-map the saved tables: free this process's copies
+        if _INTERRUPT.is_set():  # a signal seen by another thread (a study's cases at once)
+            raise KeyboardInterrupt
 
         measures = manifest.get("columns")  # the evaluator's measures, as its first chunk wrote them
         done = store.done_points(checked, measures)

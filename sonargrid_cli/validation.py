@@ -10,13 +10,14 @@ the key path, ``YamlDocument.line`` gives its line. A check beyond the types rai
 from __future__ import annotations
 
 import difflib
+import math
 from typing import Annotated, ClassVar
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
 
 from .errors import InputError
-from .yamlfile import YamlDocument
+from .yamlfile import YamlDocument, dotted
 
 
 def fail(reason: str, *at) -> PydanticCustomError:
@@ -60,7 +61,7 @@ class Schema(BaseModel):
             for k in data:
                 if k not in known:
                     kind = f"{cls.what} key" if cls.what else "key"
-                    raise fail(f"unknown {kind}{suggest(k, known)} (known: {', '.join(sorted(known))})", k)
+                    raise fail(f"unknown {kind}{suggest(k, known)} (known: {', '.join(sorted(known)) or 'none'})", k)
         return data
 
 
@@ -81,8 +82,32 @@ _REASONS = {  # pydantic's error type -> the project's words, filled from the er
 }
 
 
+def one_of(value, known, *at) -> str:
+    """``value`` if it is one of ``known``, else the error naming them (and the nearest), at ``at``."""
+    if not isinstance(value, str) or value not in known:
+        hint = suggest(value, known) if isinstance(value, str) else ""
+        raise fail(f"must be one of {', '.join(known)}; got {short(value)}{hint}", *at)
+    return value
+
+
+def choice(names) -> type:
+    """A text that is one of ``names`` (a sequence, or a function giving it: a registry plugins add to)."""
+    return Annotated[str, BeforeValidator(lambda v: one_of(v, list(names() if callable(names) else names)))]
+
+
+def _quoted_number(value) -> bool:
+    try:
+        return isinstance(value, str) and math.isfinite(float(value))
+    except ValueError:
+        return False
+
+
 def _reason(err: dict) -> str:
-    kind, ctx = err["type"], err.get("ctx") or {}
+    kind, ctx, value = err["type"], err.get("ctx") or {}, err.get("input")
+    if kind == "float_type" and isinstance(value, int) and not isinstance(value, bool):
+        kind = "finite_number"  # an integer too large for a float
+    if kind in ("float_type", "int_type") and _quoted_number(value):
+        return f"{_REASONS[kind]} (got {short(value)}: write a number without quotes)"
     if kind == "sonargrid":
         return err["msg"]
     if kind == "missing":
@@ -92,7 +117,7 @@ def _reason(err: dict) -> str:
     if kind == "too_short" and ctx["min_length"] == 1:
         kind = "string_too_short"
     text = _REASONS[kind].format(**ctx) if kind in _REASONS else err["msg"]
-    return f"{text} (got {short(err.get('input'))})"
+    return f"{text} (got {short(value)})"
 
 
 def _key(data, loc) -> tuple:
@@ -106,18 +131,40 @@ def _key(data, loc) -> tuple:
     return tuple(key)
 
 
-def input_error(exc: ValidationError, doc: YamlDocument, what: str = "") -> InputError:
-    """The first error of ``exc`` as ``FILE:LINE: key.path: reason``.
+def _first(exc: ValidationError, data) -> tuple[tuple, dict]:
+    """The key path in ``data`` and the error of ``exc`` to report.
 
     Of a union's errors (the same key, each member's), the one that got deepest into the value.
     """
     errors = exc.errors(include_url=False)
-    keys = [_key(doc.data, e["loc"]) + tuple((e.get("ctx") or {}).get("at", ())) for e in errors]
+    keys = [_key(data, e["loc"]) + tuple((e.get("ctx") or {}).get("at", ())) for e in errors]
     first = keys[0]
     best = max((i for i, k in enumerate(keys) if k[:len(first)] == first), key=lambda i: (len(keys[i]), -i))
-    if not keys[best] and errors[best]["type"] in ("dict_type", "model_type"):
+    return keys[best], errors[best]
+
+
+def input_error(exc: ValidationError, doc: YamlDocument, what: str = "") -> InputError:
+    """The first error of ``exc`` as ``FILE:LINE: key.path: reason``."""
+    key, err = _first(exc, doc.data)
+    if not key and err["type"] in ("dict_type", "model_type"):
         return doc.error((), f"{f'a {what} file ' if what else ''}must be a YAML mapping (got {short(doc.data)})")
-    return doc.error(keys[best], _reason(errors[best]))
+    return doc.error(key, _reason(err))
+
+
+def within(schema: type[BaseModel], data, *at):
+    """``data`` checked as ``schema`` inside another schema's validator (a schema chosen by the
+    data, e.g. a fusion rule's options): its first error keeps its key path, below ``at``."""
+    try:
+        return schema.model_validate(data)
+    except ValidationError as exc:
+        key, err = _first(exc, data)
+        raise fail(_reason(err), *at, *key) from None
+
+
+def problem(exc: ValidationError, data) -> str:
+    """The first error of ``exc`` as ``key.path: reason``, for values not from a file (a command's option)."""
+    key, err = _first(exc, data)
+    return f"{dotted(key)}: {_reason(err)}" if key else _reason(err)
 
 
 def validate(schema: type[BaseModel], doc: YamlDocument, **context):

@@ -143,6 +143,14 @@ def _walk(node: yaml.Node, key: Key, lines: dict, path, budget: list[int], activ
     active.discard(id(node))
 
 
+def parse_scalar(text: str):
+    """One value written on a command line as it would be in a YAML file (``4``, ``1e3``, ``true``, a word)."""
+    try:
+        return yaml.load(text, Loader=_Loader)
+    except yaml.YAMLError:
+        return text
+
+
 def check_printable(text: str, path: str | Path | None = None) -> None:
     """Refuse a control character (NUL, ESC...) that YAML does not allow, with its line and column."""
     bad = _NON_PRINTABLE.search(text)

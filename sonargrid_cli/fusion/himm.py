@@ -8,6 +8,9 @@ gets I+ = +3, the cells on the axis before it I- = -1, clamped to [0, 15]. With 
 growth-rate operator (GRO) the echo cell's value, after adding I+, becomes the sum over
 its 3x3 neighbourhood weighted 1.0 (itself) and 0.5 (each neighbour; none beyond the
 grid's edge), clamped to 15. The rule is order-dependent: readings go in log order.
+I+, I- and the ceiling 15 are the paper's values and the defaults of the options
+``increment``, ``decrement`` and ``ceiling`` (``fusion/options.py``), which the kernels take
+as arguments.
 
 The choices made here, from the table's rows (r, alpha in cells and degrees):
 - HIMM looks only at rows with alpha <= 15 degrees (so its map does not depend on how
@@ -23,7 +26,7 @@ The choices made here, from the table's rows (r, alpha in cells and degrees):
   decremented first, then the echo cell is incremented (and the GRO reads them);
 - a no-echo reading (kept as ``free``) decrements the axis cells with r <= s (its max
   range) and increments nothing.
-CVs are floats: the GRO's 0.5 weights make halves. The map shown and scored is CV / 15
+CVs are floats: the GRO's 0.5 weights make halves. The map shown and scored is CV / ceiling
 where a reading touched the cell (decremented, even if clamped at 0, or incremented), and
 0.5, unknown, where none did. HIMM itself has no "unknown" (an unseen cell holds CV 0, as
 certain free as a cell swept empty a hundred times); scored so, cells no sonar ever
@@ -40,10 +43,8 @@ import numpy as np
 from numba import njit
 
 from ..geometry import GeometryTable, Grid
+from .options import HimmOptions
 
-CV_MAX = 15.0
-I_PLUS = 3.0
-I_MINUS = 1.0
 AXIS_HALFWIDTH = 0.5  # cells
 AXIS_CONE_DEG = 15.0
 ECHO_REACH = math.sqrt(0.5)  # half a cell's diagonal
@@ -70,17 +71,17 @@ def _gro(cv, m, c, nx, ny):
 
 
 @njit(cache=True, nogil=True)
-def _decrement(cv, seen, m, c):
-    cv[m, c] = max(cv[m, c] - I_MINUS, 0.0)
+def _decrement(cv, seen, m, c, decrement):
+    cv[m, c] = max(cv[m, c] - decrement, 0.0)
     seen[m, c] = True
 
 
 @njit(cache=True, nogil=True)
-def _increment(cv, seen, m, c, gro, nx, ny):
-    cv[m, c] = min(cv[m, c] + I_PLUS, CV_MAX)
+def _increment(cv, seen, m, c, gro, increment, ceiling, nx, ny):
+    cv[m, c] = min(cv[m, c] + increment, ceiling)
     seen[m, c] = True
     if gro:
-        cv[m, c] = min(_gro(cv, m, c, nx, ny), CV_MAX)
+        cv[m, c] = min(_gro(cv, m, c, nx, ny), ceiling)
 
 
 @njit(cache=True, nogil=True)
@@ -102,7 +103,8 @@ def _echo_row(r, alpha, lo, hi, s_k):
 
 
 @njit(cache=True, nogil=True)
-def accumulate_himm(offsets, cell, r, alpha, s, free, cycle, parts, gro, nx, ny, cv, seen):
+def accumulate_himm(offsets, cell, r, alpha, s, free, cycle, parts, gro, increment, decrement, ceiling, nx, ny, cv,
+                    seen):
     """Apply every reading, in log order, to the certainty values ``cv`` (maps, cells).
 
     Row 0 is the whole log; with ``parts > 1`` row ``1 + cycle[k] % parts`` also takes
@@ -126,31 +128,32 @@ def accumulate_himm(offsets, cell, r, alpha, s, free, cycle, parts, gro, nx, ny,
                 continue
             if r_j * math.sin(math.radians(a)) > AXIS_HALFWIDTH:
                 continue
-            _decrement(cv, seen, 0, cell[j])
+            _decrement(cv, seen, 0, cell[j], decrement)
             if parts > 1:
-                _decrement(cv, seen, part, cell[j])
+                _decrement(cv, seen, part, cell[j], decrement)
         if echo >= 0:
-            _increment(cv, seen, 0, cell[echo], gro, nx, ny)
+            _increment(cv, seen, 0, cell[echo], gro, increment, ceiling, nx, ny)
             if parts > 1:
-                _increment(cv, seen, part, cell[echo], gro, nx, ny)
+                _increment(cv, seen, part, cell[echo], gro, increment, ceiling, nx, ny)
 
 
 @dataclass(frozen=True)
 class HimmMap:
     """Certainty values (maps, cells): row 0 the whole log, rows 1.. the parts (when parts > 1);
-    ``seen`` marks, per row, the cells a reading touched."""
+    ``seen`` marks, per row, the cells a reading touched; ``ceiling`` is the largest CV."""
 
     grid: Grid
     parts: int
     cv: np.ndarray
     seen: np.ndarray
+    ceiling: float
 
     def _map(self, row: int) -> np.ndarray:
-        """CV / 15 where seen, 0.5 (unknown) elsewhere, shape (ny, nx)."""
-        return np.where(self.seen[row], self.cv[row] / CV_MAX, 0.5).reshape(self.grid.shape)
+        """CV / ceiling where seen, 0.5 (unknown) elsewhere, shape (ny, nx)."""
+        return np.where(self.seen[row], self.cv[row] / self.ceiling, 0.5).reshape(self.grid.shape)
 
     def posterior(self) -> np.ndarray:
-        """CV / 15 of the cells a reading touched, 0.5 elsewhere, shape (ny, nx)."""
+        """CV / ceiling of the cells a reading touched, 0.5 elsewhere, shape (ny, nx)."""
         return self._map(0)
 
     def part_posterior(self, part: int) -> np.ndarray:
@@ -170,11 +173,13 @@ class HimmMap:
         return {}
 
 
-def build_himm_map(table: GeometryTable, parts: int = 1, gro: bool = False) -> HimmMap:
-    """Apply every reading of the table by HIMM, in log order (``gro``: with the growth-rate operator).
+def build_himm_map(table: GeometryTable, parts: int = 1, **options) -> HimmMap:
+    """Apply every reading of the table by HIMM, in log order, with :class:`HimmOptions` ``options``
+    (``gro``: with the growth-rate operator).
 
     The table must serve a 15 degree cone and reach half a cell's diagonal beyond each echo.
     """
+    o = HimmOptions(**options)
     if parts < 1:
         raise ValueError(f"parts must be >= 1 (got {parts})")
     table.check_serves(AXIS_CONE_DEG, ECHO_REACH)
@@ -182,5 +187,5 @@ def build_himm_map(table: GeometryTable, parts: int = 1, gro: bool = False) -> H
     cv = np.zeros((1 if parts == 1 else parts + 1, grid.n_cells))
     seen = np.zeros(cv.shape, dtype=np.bool_)
     accumulate_himm(table.offsets, table.cell, table.r, table.alpha, table.s, table.free, table.cycle,
-                    parts, bool(gro), grid.nx, grid.ny, cv, seen)
-    return HimmMap(grid, parts, cv, seen)
+                    parts, o.gro, o.increment, o.decrement, o.ceiling, grid.nx, grid.ny, cv, seen)
+    return HimmMap(grid, parts, cv, seen, o.ceiling)

@@ -11,19 +11,25 @@ the rule (as Cartographer's range-data inserters; conventions.md section 6).
 - ``bayes``: summed log-odds (the paper's; ``bayes.build_map``), the default;
 - ``dempster-shafer``: masses m(O), m(E), m(U), Dempster's rule, pignistic readout;
 - ``himm``: certainty values 0..15 on the acoustic axis (its own sensor model: the
-  chosen model only sets how wide a table is built), option ``gro``;
+  chosen model only sets how wide a table is built), options ``gro``, ``increment``,
+  ``decrement``, ``ceiling``;
 - ``ros-layer``: ROS' ``range_sensor_layer`` update for the ``ros`` model (the echo cell
   set to 233, byte costs, the 1.2 x range box), option ``clear_on_max_reading``.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Protocol, runtime_checkable
+from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
+from pydantic import ValidationError
 
 from ..errors import ParameterError
+from ..validation import Schema, problem
+from .options import HimmOptions, NoOptions, RosLayerOptions
+from ..yamlfile import parse_scalar
 
 
 @runtime_checkable
@@ -74,7 +80,8 @@ class FusedMaps(Protocol):
 class FusionRule:
     """A registered fusion rule.
 
-    ``options`` are its switches with their defaults; ``measures`` the result columns
+    ``options`` is the schema of its options (a :class:`~sonargrid_cli.validation.Schema`,
+    each field with its default: a switch, a number, a choice); ``measures`` the result columns
     its ``measures()`` fills (name -> one-line doc); ``extent`` the (cone degrees,
     reach cells) the table must serve whatever the model; ``uses_model`` is False for
     a rule with its own sensor model (HIMM). ``build_many_fn``, where a rule has one,
@@ -87,20 +94,25 @@ class FusionRule:
     title: str
     build_fn: Callable = field(repr=False, compare=False)
     build_many_fn: Callable | None = field(default=None, repr=False, compare=False)
-    options: Mapping[str, bool] = field(default_factory=dict)
+    options: type[Schema] = NoOptions
     measures: Mapping[str, tuple[str, str]] = field(default_factory=dict)  # name -> (dtype, doc)
     extent: tuple[float, float] = (0.0, 0.0)
     uses_model: bool = True
 
     def build(self, table, model, parts: int = 1, moments: bool = True, **options):
-        return self.build_fn(table, model, parts, moments, **self._options(options))
+        return self.build_fn(table, model, parts, moments, **self.check_options(options))
 
-    def _options(self, options: Mapping[str, bool]) -> dict:
-        unknown = sorted(set(options) - set(self.options))
-        if unknown:
-            raise ParameterError(f"fusion {self.name!r} has no option {unknown[0]!r}"
-                                 f"{' (its options: ' + ', '.join(self.options) + ')' if self.options else ''}")
-        return {**self.options, **options}
+    def check_options(self, options: Mapping[str, Any]) -> dict:
+        """Every option, ``options`` checked by the rule's schema and the defaults filling the rest."""
+        try:
+            return self.options.model_validate(dict(options)).model_dump()
+        except ValidationError as exc:
+            raise ParameterError(f"fusion {self.name!r} option {problem(exc, dict(options))}") from None
+
+    @property
+    def defaults(self) -> dict:
+        """Option name -> default."""
+        return self.options().model_dump()
 
     @property
     def batched(self) -> bool:
@@ -112,7 +124,7 @@ class FusionRule:
         pass over ``table`` where the rule batches, else as a stack of single builds, so every
         caller has one path whatever the rule."""
         if self.build_many_fn is not None:
-            return self.build_many_fn(table, models, parts, moments, **self._options(options))
+            return self.build_many_fn(table, models, parts, moments, **self.check_options(options))
         return StackedMaps(tuple(self.build(table, m, parts, moments, **options) for m in models))
 
 
@@ -166,10 +178,10 @@ def _dempster_many(table, models, parts, moments):
     return build_ds_maps(table, models, parts=parts)
 
 
-def _himm(table, model, parts, moments, gro):
+def _himm(table, model, parts, moments, **options):
     from .himm import build_himm_map
 
-    return build_himm_map(table, parts=parts, gro=gro)
+    return build_himm_map(table, parts=parts, **options)
 
 
 def _ros_layer(table, model, parts, moments, clear_on_max_reading):
@@ -210,20 +222,35 @@ def get(name: str) -> FusionRule:
         raise ParameterError(f"unknown fusion rule {name!r} (choose from {', '.join(RULES)})") from None
 
 
-def label(name: str, options: Mapping[str, bool] | None = None) -> str:
-    """How results and the report name a rule with its options: ``himm``, ``himm+gro``."""
-    on = sorted(k for k, v in (options or {}).items() if v)
-    return "+".join([name, *on])
+def _text(value) -> str:
+    """An option's value as a label writes it, read back by :func:`parse_scalar` (``repr`` of a float: exact)."""
+    return {True: "true", False: "false"}[value] if isinstance(value, bool) else repr(value) \
+        if isinstance(value, float) else str(value)
 
 
-def parse_label(text: str) -> tuple[FusionRule, dict[str, bool]]:
-    """The rule and options of a :func:`label`."""
-    name, *on = text.split("+")
+def label(name: str, options: Mapping[str, Any] | None = None) -> str:
+    """How results and the report name a rule with the options that differ from its defaults:
+    ``himm``, ``himm+gro``, ``himm+gro+increment=4.0`` (a switch turned on by its name alone)."""
+    defaults = get(name).defaults
+    changed = sorted(k for k, v in (options or {}).items() if k not in defaults or v != defaults[k])
+    return "+".join([name, *(k if options[k] is True and defaults.get(k) is False else f"{k}={_text(options[k])}"
+                            for k in changed)])
+
+
+def parse_options(items) -> dict:
+    """``NAME`` (a switch on) or ``NAME=VALUE`` (a YAML scalar: ``4``, ``0.5``, ``true``, a word) as name -> value."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        out[name] = parse_scalar(value) if sep else True
+    return out
+
+
+def parse_label(text: str) -> tuple[FusionRule, dict[str, Any]]:
+    """The rule and every option of a :func:`label`."""
+    name, *items = re.split(r"\+(?=[A-Za-z_])", text)  # not the + of an exponent, 1e+20
     rule = get(name)
-    for option in on:
-        if option not in rule.options:
-            raise ParameterError(f"fusion {name!r} has no option {option!r}")
-    return rule, {k: (k in on) for k in rule.options}
+    return rule, rule.check_options(parse_options(items))
 
 
 BAYES = register(FusionRule("bayes", "Bayes (summed log-odds)", _bayes, _bayes_many))
@@ -234,7 +261,7 @@ DEMPSTER_SHAFER = register(FusionRule(
               "ds_mean_conflict": ("float64", "Dempster-Shafer: ds_total_conflict per cell update"),
               "ds_total_conflict_events": ("float64", "Dempster-Shafer: updates of map a with K = 1 "
                                            "(a count; float so rows of other rules hold NaN)")}))
-HIMM = register(FusionRule("himm", "HIMM (certainty values / 15)", _himm, options={"gro": False},
+HIMM = register(FusionRule("himm", "HIMM (certainty values / 15)", _himm, options=HimmOptions,
                            extent=(15.0, 0.5 ** 0.5), uses_model=False))
 ROS_LAYER = register(FusionRule("ros-layer", "ROS range_sensor_layer (byte costs)", _ros_layer,
-                                options={"clear_on_max_reading": False}))
+                                options=RosLayerOptions))

@@ -5,7 +5,8 @@ the metrics and how to run. :func:`load_config` reads one from disk (with YAML
 line numbers in its error messages), :func:`parse_config` checks an already
 loaded mapping. Both return a frozen :class:`SweepConfig`; every problem is an
 :class:`~sonargrid_cli.errors.InputError` whose message names the file, the line
-(when known), the key path and what is wrong, e.g.::
+(when known), the key path and what is wrong (the schemas below, on
+:mod:`sonargrid_cli.validation`), e.g.::
 
     configs/paper.yaml:12: parameters.p2.step: must be > 0 (got 0)
 
@@ -23,8 +24,9 @@ Keys
     (ints > 0, at most 50 million cells) and ``origin`` ``[x0, y0]`` metres (lower-left corner): each is
     fitted to the log when left out (``None`` here).
 ``model`` (a registered model: ``proposed``, ``standard``, ``elfes``, ``ros``, ``mrpt``; default ``proposed``)
-``fusion`` (``bayes`` | ``dempster-shafer`` | ``himm``, default ``bayes``)
-    Or a mapping ``{rule: himm, gro: true}`` with the rule's options.
+``fusion`` (a registered rule: ``bayes``, ``dempster-shafer``, ``himm``, ``ros-layer``; default ``bayes``)
+    Or a mapping ``{rule: himm, gro: true, increment: 4}`` with the rule's options (its
+    schema: ``fusion/options.py``), each a switch, a number or a choice.
 ``runs`` (list, optional; instead of ``model``, ``fusion`` and ``parameters``)
     Several model/fusion combinations in one sweep, each ``{model, fusion,
     parameters}`` with its own grid; the points are the runs' points in order.
@@ -57,126 +59,65 @@ Keys
     Only with ``backend: dask``. ``backend: dask`` without a scheduler is
     allowed and means a local cluster started by the runner.
 
-The points are the Cartesian product of the free (non-tied) parameters in the
-order they are written (the first written varies slowest, as in
-:func:`itertools.product`); ties are evaluated per point in dependency order
-and rounded like range values. Model constraints are checked on every point.
+The parameter algebra (ranges, ties, the product of the free parameters, the models'
+constraints) is :mod:`sonargrid_cli.sweep.parameters`.
 """
 
 from __future__ import annotations
 
-import difflib
-import itertools
 import math
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Annotated, Any, ClassVar, Mapping, Union
 
 import numpy as np
 import pandas as pd
+from pydantic import AfterValidator, BeforeValidator, Discriminator, Field, PrivateAttr, Tag, ValidationInfo, \
+    create_model, model_validator
 
-from sonargrid_cli.errors import ParameterError
-from sonargrid_cli.sweep.expressions import (
-    Expression,
-    ExpressionError,
-    parse_expression,
-)
-
+from ..errors import ParameterError
 from ..fusion import rules as _rules
 from ..geometry.grid import MAX_CELLS
-from ..models import registry as _registry
 from ..metrics.heldout import BIN_RULES, HeldoutOptions
 from ..metrics.localisation import LocalisationOptions
 from ..metrics.navigation import NavigationOptions
-from ..models.registry import Constraint
+from ..models import registry as _registry
 from ..se2 import check_pose
-from ..yamlfile import YamlDocument, dotted, load_yaml
+from ..validation import Positive, Schema, choice, fail, numbers, one_of, short, validate, within
+from ..yamlfile import YamlDocument, load_yaml
+from .expressions import ExpressionError, parse_expression
+from .parameters import MAX_POINTS, ParameterProblem, ParameterSpec, expand, range_values, specs_of
 
 __all__ = [
     "MODELS",
     "MAX_POINTS",
-    "ModelSpec",
-    "Constraint",
     "ParameterSpec",
     "LogPaths",
     "GridSpec",
     "MetricsSpec",
     "SweepConfig",
     "RunSpec",
+    "check_scheduler",
     "load_config",
     "parse_config",
 ]
 
-#: Refuse sweeps larger than this (points).
-MAX_POINTS = 1_000_000
 #: Worker processes at most (``jobs``, ``--jobs``): far above any machine's cores.
 MAX_JOBS = 1024
 #: VSDNS histogram bins at most: the report's figures hold bins x points values.
 MAX_BINS = 10_000
 #: Sonar numbers are one byte in ARCOS.
 MAX_SONAR = 255
-#: Significant digits kept for range values and tie results.
-SIGNIFICANT_DIGITS = 12
-#: Slack on non-strict cross-parameter inequalities (float round-off).
-
-TOP_KEYS = (
-    "name", "logs", "sonars", "grid", "model", "fusion", "runs", "max_range_policy",
-    "parameters", "metrics", "truth", "truth_pose", "jobs", "backend", "scheduler",
-)
-RUN_KEYS = ("model", "fusion", "parameters")
-LOG_KEYS = ("a", "b")
-GRID_KEYS = ("resolution", "size", "origin")
-METRIC_KEYS = ("threshold", "window", "bins", "heldout", "localisation", "navigation")
-RANGE_KEYS = ("min", "max", "step")
 MAX_RANGE_POLICIES = ("drop", "free")
 BACKENDS = ("threads", "loky", "dask")
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 _SCHEDULER_RE = re.compile(r"^tcp://(?P<host>[^\s:/]+|\[[0-9A-Fa-f:]+\]):(?P<port>\d{1,5})$")
 
-
-# --------------------------------------------------------------------------- models
-
 #: The sensor models a config may name: the registry's entries (name, parameters in
 #: model order, defaults, constraints).
 MODELS = _registry.MODELS
-ModelSpec = _registry.ModelEntry
-
-# --------------------------------------------------------------------------- pieces
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """How one model parameter is swept.
-
-    Attributes
-    ----------
-    name : str
-    kind : {'list', 'range', 'scalar', 'tie', 'default'}
-    values : tuple of float
-        The values of a free parameter (one value for 'scalar' and 'default');
-        empty for a tie.
-    expression : Expression or None
-        The tie, for kind 'tie'.
-    """
-
-    name: str
-    kind: str
-    values: tuple[float, ...] = ()
-    expression: Expression | None = None
-
-    def __post_init__(self) -> None:
-        if self.kind not in ("list", "range", "scalar", "tie", "default"):
-            raise ParameterError(f"ParameterSpec.kind: unknown kind {self.kind!r}")
-        if (self.kind == "tie") != (self.expression is not None):
-            raise ParameterError(f"ParameterSpec {self.name}: a tie needs an expression, only a tie")
-        if self.kind != "tie" and not self.values:
-            raise ParameterError(f"ParameterSpec {self.name}: no values")
-
-    @property
-    def is_tie(self) -> bool:
-        return self.kind == "tie"
-
 
 @dataclass(frozen=True)
 class LogPaths:
@@ -242,7 +183,7 @@ class RunSpec:
 
     model: str
     fusion: str
-    options: tuple[tuple[str, bool], ...]
+    options: tuple[tuple[str, Any], ...]  # every option of the rule, defaults included
     parameters: tuple[ParameterSpec, ...]
     points: np.ndarray = field(repr=False, compare=False)
 
@@ -378,89 +319,15 @@ def _plain(v: float) -> float:
     return float(v)
 
 
-def _round(x: float) -> float:
-    """Round to :data:`SIGNIFICANT_DIGITS` significant digits (0.15000000000000002 -> 0.15)."""
-    if x == 0 or not math.isfinite(x):
-        return float(x)
-    return float(f"{x:.{SIGNIFICANT_DIGITS}g}")
-
-
-# --------------------------------------------------------------------------- errors
-
-Key = tuple  # a key path: ("parameters", "p2", "step") or ("sonars", 3)
-
-
-def _Ctx(source: Path | str | None, lines: Mapping[Key, int] | None) -> YamlDocument:
-    """Where we are reading from: the source and YAML line marks, for ``ctx.error(key, reason)``."""
-    return YamlDocument(source, None, dict(lines or {}))
-
-
-def _suggest(word: str, choices: Sequence[str]) -> str:
-    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.5)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-def _check_keys(ctx: _Ctx, key: Key, data: Mapping, allowed: Sequence[str], what: str) -> None:
-    for k in data:
-        if not isinstance(k, str):
-            raise ctx.error(key, f"keys must be strings, got {k!r}")
-        if k not in allowed:
-            raise ctx.error(
-                key + (k,),
-                f"unknown {what} {k!r}{_suggest(k, allowed)}; allowed: {', '.join(allowed)}",
-            )
-
-
-def _type_name(v: Any) -> str:
-    return {type(None): "null", bool: "a boolean", str: "a string", list: "a list",
-            dict: "a mapping", int: "an integer", float: "a number"}.get(type(v), type(v).__name__)
-
-
-def _parse_heldout(ctx: _Ctx, key: Key, v: Any) -> HeldoutOptions:
-    """``metrics.heldout``: the held-out measures' options (defaults in ``metrics.heldout``)."""
-    if v is None:
-        return HeldoutOptions()
-    raw = _mapping(ctx, key, v)
-    _check_keys(ctx, key, raw, HeldoutOptions.keys(), "metrics.heldout key")
-    values: dict[str, Any] = {}
-    for name in ("cone_deg", "floor"):
-        if raw.get(name) is not None:
-            values[name] = _number(ctx, (*key, name), raw[name])
-    if raw.get("bin_rule") is not None:
-        values["bin_rule"] = _choice(ctx, (*key, "bin_rule"), raw["bin_rule"], BIN_RULES)
-    options = {**HeldoutOptions().to_dict(), **values}
-    problem = HeldoutOptions.problem_of(**options)
-    if problem is not None:
-        raise ctx.error((*key, problem[0]), problem[1])
-    return HeldoutOptions(**options)
+def _plain(v: float) -> float:
+    """A plain Python float (never a numpy scalar), so yaml.safe_dump can write it."""
+    return float(v)
 
 
 def _scalar_options(options) -> dict:
     """A task-truth family's options that a config may set: its numbers (defaults in its module)."""
-    from dataclasses import fields
-
     return {f.name: getattr(options, f.name) for f in fields(options)
             if isinstance(getattr(options, f.name), (int, float)) and not isinstance(getattr(options, f.name), bool)}
-
-
-def _parse_scalar_options(ctx: _Ctx, key: Key, v: Any, cls):
-    """``metrics.localisation`` / ``metrics.navigation``: numbers overriding the family's defaults
-    (``metrics/localisation.py``, ``metrics/navigation.py``), checked by the options' own class."""
-    if v is None:
-        return cls()
-    raw = _mapping(ctx, key, v)
-    defaults = _scalar_options(cls())
-    _check_keys(ctx, key, raw, tuple(defaults), f"{dotted(key)} key")
-    values = {}
-    for name, value in raw.items():
-        number = _number(ctx, (*key, name), value)
-        values[name] = int(number) if isinstance(defaults[name], int) and float(number).is_integer() else number
-    try:
-        return cls(**values)
-    except (ValueError, ParameterError) as exc:  # the options' own check names the field first
-        reason = str(exc)
-        field_name = reason.split(" ", 1)[0]
-        raise ctx.error((*key, field_name) if field_name in defaults else key, reason) from None
 
 
 def check_scheduler(value: Any) -> str:
@@ -471,268 +338,305 @@ def check_scheduler(value: Any) -> str:
     return value
 
 
-def _number(ctx: _Ctx, key: Key, v: Any) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        hint = ""
-        if isinstance(v, str):
-            try:
-                float(v)
-                hint = " (a quoted number: write it without quotes)"
-            except ValueError:
-                pass
-        raise ctx.error(key, f"must be a number, got {_type_name(v)} {_short(v)}{hint}")
-    try:
-        x = float(v)
-    except OverflowError:  # an integer of hundreds of digits
-        x = math.inf
-    if not math.isfinite(x):
-        raise ctx.error(key, f"must be a finite number, got {_short(v)}")
-    return x
+# --------------------------------------------------------------------------- value types
+
+def _whole(value):
+    """An integral float (``14.0``) as the integer it is."""
+    return int(value) if isinstance(value, float) and value.is_integer() else value
 
 
-def _short(v: Any, limit: int = 40) -> str:
-    """``repr(v)``, cut to ``limit`` characters for a message (a 400-digit number, a long string)."""
-    text = repr(v)
-    return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(text)} characters)"
+def _within(lo: int, hi: int, what: str = "") -> type:
+    """A whole number in ``lo..hi`` (``what`` says what it counts, in the message)."""
+    def check(v: int) -> int:
+        if not lo <= v <= hi:
+            raise fail(f"must be in {lo}..{hi}{what} (got {short(v)})")
+        return v
+    return Annotated[int, BeforeValidator(_whole), AfterValidator(check)]
 
 
-def _integer(ctx: _Ctx, key: Key, v: Any) -> int:
-    if isinstance(v, float) and v.is_integer():
-        v = int(v)
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise ctx.error(key, f"must be an integer, got {_type_name(v)} {_short(v)}")
+def _odd(v: int) -> int:
+    if v < 1 or v % 2 == 0:
+        raise fail(f"must be an odd integer >= 1 (got {v})")
     return v
 
 
-def _bounded(ctx: _Ctx, key: Key, v: int, lo: int, hi: int, what: str = "") -> int:
-    if not lo <= v <= hi:
-        raise ctx.error(key, f"must be in {lo}..{hi}{what} (got {_short(v)})")
+def _window(w: tuple[int, int]) -> tuple[int, int]:
+    if w == (1, 1):
+        raise fail("[1, 1] has no neighbours; use at least [3, 1]")
+    return w
+
+
+def _unit(v: float) -> float:
+    if not 0 < v < 1:
+        raise fail(f"must be in (0, 1) (got {short(v)})")
     return v
 
 
-def _mapping(ctx: _Ctx, key: Key, v: Any) -> Mapping:
-    if not isinstance(v, Mapping):
-        raise ctx.error(key, f"must be a mapping, got {_type_name(v)} {v!r}")
+def _dirname(v):
+    if not isinstance(v, str) or not _NAME_RE.match(v) or v in (".", ".."):
+        raise fail(f"must be a directory name of letters, digits, '.', '_', '-'; got {short(v)}")
     return v
 
 
-def _choice(ctx: _Ctx, key: Key, v: Any, choices: Sequence[str]) -> str:
-    if not isinstance(v, str) or v not in choices:
-        hint = _suggest(v, choices) if isinstance(v, str) else ""
-        raise ctx.error(key, f"must be one of {', '.join(choices)}; got {v!r}{hint}")
-    return v
-
-
-def _pair(ctx: _Ctx, key: Key, v: Any, conv: Callable) -> tuple:
-    if not isinstance(v, (list, tuple)) or len(v) != 2:
-        raise ctx.error(key, f"must be a list of two values, got {v!r}")
-    return (conv(ctx, key + (0,), v[0]), conv(ctx, key + (1,), v[1]))
-
-
-# --------------------------------------------------------------------------- paths
-
-def _base_dir(source: Path | str | None) -> Path:
-    if source is None:
-        return Path.cwd()
-    return Path(os.path.abspath(Path(source).expanduser())).parent
-
-
-def _path(ctx: _Ctx, key: Key, v: Any, base: Path) -> Path:
+def _path(v, info: ValidationInfo) -> Path:
+    """A path string, resolved against the config file's directory."""
     if not isinstance(v, str) or not v.strip():
-        raise ctx.error(key, f"must be a path string, got {_type_name(v)} {v!r}")
+        raise fail(f"expected a path (got {short(v)})")
     p = Path(v).expanduser()
-    if not p.is_absolute():
-        p = base / p
-    return Path(os.path.normpath(p))
+    return Path(os.path.normpath(p if p.is_absolute() else info.context["base"] / p))
 
 
-def _must_exist(ctx: _Ctx, key: Key, p: Path) -> None:
+def _must_exist(p: Path, key: str) -> None:
     if not p.exists():
-        raise ctx.error(key, f"file not found: {p}")
+        raise fail(f"file not found: {p}", key)
     if not p.is_file():
-        raise ctx.error(key, f"not a file: {p}")
+        raise fail(f"not a file: {p}", key)
+
+
+def _pose(v):
+    try:
+        return check_pose(v)
+    except ValueError as exc:
+        raise fail(f"{exc} (x_m, y_m, th_deg of log a's start in the truth's frame)") from None
+
+
+def _scheduler(v):
+    try:
+        return check_scheduler(v)
+    except ValueError as exc:
+        raise fail(str(exc)) from None
+
+
+Whole = Annotated[int, BeforeValidator(_whole)]
+FilePath = Annotated[Path, BeforeValidator(_path)]
 
 
 # --------------------------------------------------------------------------- parameters
 
-def _parse_parameter(ctx: _Ctx, key: Key, name: str, v: Any) -> ParameterSpec:
-    if isinstance(v, str):
+def _tie(text: str) -> ParameterSpec:
+    try:
+        return ParameterSpec("", "tie", expression=parse_expression(text))
+    except ExpressionError as exc:
+        raise fail(f"bad tie: {exc}") from None
+
+
+def _distinct(values: list[float]) -> ParameterSpec:
+    seen: dict[float, int] = {}
+    for i, x in enumerate(values):
+        if x in seen:
+            raise fail(f"duplicate value {x!r} (also at [{seen[x]}])", i)
+        seen[x] = i
+    return ParameterSpec("", "list", values=tuple(values))
+
+
+class Range(Schema):
+    what: ClassVar[str] = "range"
+    min: float
+    max: float
+    step: Positive
+
+    def spec(self) -> ParameterSpec:
+        if self.min > self.max:
+            raise fail(f"min must be <= max (got min {self.min!r} > max {self.max!r})")
         try:
-            expr = parse_expression(v)
-        except ExpressionError as exc:
-            raise ctx.error(key, f"bad tie: {exc}") from None
-        return ParameterSpec(name, "tie", expression=expr)
-    if isinstance(v, list):
-        if not v:
-            raise ctx.error(key, "empty list (give at least one value)")
-        values = tuple(_number(ctx, key + (i,), x) for i, x in enumerate(v))
-        seen: dict[float, int] = {}
-        for i, x in enumerate(values):
-            if x in seen:
-                raise ctx.error(key + (i,), f"duplicate value {v[i]!r} (also at [{seen[x]}])")
-            seen[x] = i
-        return ParameterSpec(name, "list", values=values)
-    if isinstance(v, Mapping):
-        _check_keys(ctx, key, v, RANGE_KEYS, "range key")
-        for k in RANGE_KEYS:
-            if k not in v:
-                raise ctx.error(key, f"range needs min, max and step; {k!r} is missing")
-        lo = _number(ctx, key + ("min",), v["min"])
-        hi = _number(ctx, key + ("max",), v["max"])
-        step = _number(ctx, key + ("step",), v["step"])
-        if step <= 0:
-            raise ctx.error(key + ("step",), f"must be > 0 (got {v['step']!r})")
-        if lo > hi:
-            raise ctx.error(key, f"min must be <= max (got min {v['min']!r} > max {v['max']!r})")
-        span = (hi - lo) / step
-        n = round(span)
-        if abs(span - n) > 1e-9 * max(1.0, span):
-            n = math.floor(span)
-        if n + 1 > MAX_POINTS:
-            raise ctx.error(key, f"range has {n + 1} values (more than {MAX_POINTS})")
-        values = tuple(_round(lo + i * step) for i in range(n + 1))
-        if len(set(values)) != len(values):
-            raise ctx.error(key + ("step",), f"step {step!r} is too small for 12 significant digits")
-        return ParameterSpec(name, "range", values=values)
-    return ParameterSpec(name, "scalar", values=(_number(ctx, key, v),))
+            return ParameterSpec("", "range", values=range_values(self.min, self.max, self.step))
+        except ParameterProblem as exc:
+            raise fail(exc.reason, *exc.key) from None
 
 
-def _tie_order(ctx: _Ctx, specs: Mapping[str, ParameterSpec], spec: ModelSpec, prefix: Key = ()) -> list[str]:
-    """Ties in dependency order; errors on unknown names and cycles."""
-    ties = {n: p for n, p in specs.items() if p.is_tie}
-    for n, p in ties.items():
-        for ref in sorted(p.expression.names):  # type: ignore[union-attr]
-            if ref not in spec.parameters:
-                raise ctx.error(
-                    prefix + ("parameters", n),
-                    f"tie {p.expression.text!r} names unknown parameter {ref!r}"  # type: ignore[union-attr]
-                    f"{_suggest(ref, spec.parameters)}; model {spec.name!r} has "
-                    f"{', '.join(spec.parameters)}",
-                )
-            if ref not in specs:
-                raise ctx.error(
-                    prefix + ("parameters", n),
-                    f"tie {p.expression.text!r} uses {ref!r}, which has no value in the config "  # type: ignore[union-attr]
-                    f"(it is resolved from the log later); give {ref} explicitly",
-                )
-    order: list[str] = []
-    state: dict[str, int] = {}  # 1 = visiting, 2 = done
-
-    def visit(n: str, trail: list[str]) -> None:
-        if state.get(n) == 2 or n not in ties:
-            return
-        if state.get(n) == 1:
-            cycle = trail[trail.index(n):] + [n]
-            raise ctx.error(prefix + ("parameters", cycle[0]), f"ties form a cycle: {' -> '.join(cycle)}")
-        state[n] = 1
-        for ref in sorted(ties[n].expression.names):  # type: ignore[union-attr]
-            visit(ref, trail + [n])
-        state[n] = 2
-        order.append(n)
-
-    for n in ties:
-        visit(n, [])
-    return order
+def _kind(v) -> str | None:
+    """Which form a parameter is written in (the union's tag: no key of a file)."""
+    return None if v is None else "tie" if isinstance(v, str) else "list" if isinstance(v, list) \
+        else "range" if isinstance(v, dict) else "scalar"
 
 
-def _fmt_point(row: Mapping[str, float], names: Sequence[str]) -> str:
-    return ", ".join(f"{n}={row[n]:.12g}" for n in names)
+Parameter = Annotated[Union[
+    Annotated[Annotated[str, AfterValidator(_tie)], Tag("tie")],
+    Annotated[Annotated[list[float], Field(min_length=1), AfterValidator(_distinct)], Tag("list")],
+    Annotated[Annotated[Range, AfterValidator(Range.spec)], Tag("range")],
+    Annotated[Annotated[float, AfterValidator(lambda x: ParameterSpec("", "scalar", values=(x,)))], Tag("scalar")],
+], Discriminator(_kind, custom_error_type="sonargrid",
+                 custom_error_message="has no value (leave it out to use the default)")]
 
 
-def _expand(ctx: _Ctx, specs: dict[str, ParameterSpec], spec: ModelSpec, prefix: Key = ()) -> np.ndarray:
-    """All points as an (N, k) float array, columns in model order; checks constraints."""
-    columns = [n for n in spec.parameters if n in specs]
-    free = [n for n in specs if not specs[n].is_tie]
-    count = math.prod(len(specs[n].values) for n in free)
-    if count > MAX_POINTS:
-        raise ctx.error(prefix + ("parameters",), f"sweep has {count} points (more than {MAX_POINTS})")
-    order = _tie_order(ctx, specs, spec, prefix)
-    data: dict[str, np.ndarray] = {}
-    if free:
-        grids = np.array(list(itertools.product(*(specs[n].values for n in free))), dtype=float)
-        grids = grids.reshape(count, len(free))
-        for j, n in enumerate(free):
-            data[n] = grids[:, j]
-    for n in order:
-        data[n] = np.empty(count)
-    if order:
-        expressions = [(n, specs[n].expression) for n in order]
-        for i in range(count):
-            env = {n: float(data[n][i]) for n in free}
-            for n, expr in expressions:
-                try:
-                    env[n] = _round(expr.evaluate(env))  # type: ignore[union-attr]
-                except ExpressionError as exc:
-                    raise ctx.error(
-                        prefix + ("parameters", n),
-                        f"tie cannot be evaluated at point {i} ({_fmt_point(env, free)}): {exc}",
-                    ) from None
-                data[n][i] = env[n]
-    for c in spec.constraints:
-        if not all(n in data for n in c.names):
-            continue
-        ok = np.asarray(c.test(data), dtype=bool)
-        if not ok.all():
-            i = int(np.argmin(ok))
-            row = {n: float(data[n][i]) for n in columns}
-            raise ctx.error(
-                prefix + ("parameters", c.names[0]),
-                f"{c.text} fails at point {i} ({_fmt_point(row, columns)})",
-            )
-    if not columns:
-        return np.empty((count, 0))
-    return np.column_stack([data[n] for n in columns]).astype(float, copy=False)
+def _named(written: dict) -> dict[str, ParameterSpec]:
+    return {k: ParameterSpec(k, p.kind, p.values, p.expression) for k, p in written.items()}
 
 
-# --------------------------------------------------------------------------- top level
-
-def _parse_fusion(ctx: _Ctx, key: Key, v: Any) -> tuple[str, tuple[tuple[str, bool], ...]]:
-    """``fusion: NAME`` or ``fusion: {rule: NAME, OPTION: true|false}``."""
-    if v is None or isinstance(v, str):
-        rule = _rules.RULES.get("bayes" if v is None else v)
-        if rule is None:
-            _choice(ctx, key, v, tuple(_rules.RULES))
-        return rule.name, tuple(rule.options.items())
-    raw = _mapping(ctx, key, v)
-    if "rule" not in raw:
-        raise ctx.error(key, f"a fusion mapping needs 'rule' (one of {', '.join(_rules.RULES)})")
-    name = _choice(ctx, key + ("rule",), raw["rule"], tuple(_rules.RULES))
-    rule = _rules.RULES[name]
-    _check_keys(ctx, key, raw, ("rule", *rule.options), f"option of fusion {name!r}")
-    options = dict(rule.options)
-    for k in rule.options:
-        if k in raw:
-            if not isinstance(raw[k], bool):
-                raise ctx.error(key + (k,), f"must be true or false (got {_short(raw[k])})")
-            options[k] = raw[k]
-    return name, tuple(options.items())
+def _fusion(v) -> tuple[str, tuple[tuple[str, Any], ...]]:
+    """``fusion: NAME`` or ``fusion: {rule: NAME, OPTION: VALUE, ...}``, the options checked by the rule's schema."""
+    if not isinstance(v, dict):
+        rule = _rules.RULES[one_of(v, list(_rules.RULES))]
+        return rule.name, tuple(rule.defaults.items())
+    if "rule" not in v:
+        raise fail(f"a fusion mapping needs 'rule' (one of {', '.join(_rules.RULES)})")
+    rule = _rules.RULES[one_of(v["rule"], list(_rules.RULES), "rule")]
+    options = within(rule.options, {k: x for k, x in v.items() if k != "rule"})
+    return rule.name, tuple(options.model_dump().items())
 
 
-def _parse_run(ctx: _Ctx, prefix: Key, data: Mapping) -> "RunSpec":
+class RunSchema(Schema):
     """One model, one fusion rule and its parameter grid (the top level, or one entry of ``runs``)."""
-    model = _choice(ctx, prefix + ("model",), data.get("model", "proposed"), tuple(MODELS))
-    mspec = MODELS[model]
-    fusion, options = _parse_fusion(ctx, prefix + ("fusion",), data.get("fusion"))
-    praw = data.get("parameters")
-    praw = {} if praw is None else _mapping(ctx, prefix + ("parameters",), praw)
-    for k in praw:
-        if k not in mspec.parameters:
-            raise ctx.error(
-                prefix + ("parameters", k),
-                f"unknown parameter {k!r} for model {model!r}{_suggest(str(k), mspec.parameters)}; "
-                f"allowed: {', '.join(mspec.parameters)}",
-            )
-    specs: dict[str, ParameterSpec] = {}
-    for k, v in praw.items():
-        if v is None:
-            raise ctx.error(prefix + ("parameters", k), "has no value (leave it out to use the default)")
-        specs[k] = _parse_parameter(ctx, prefix + ("parameters", k), k, v)
-    for k in mspec.parameters:
-        if k not in specs and mspec.defaults[k] is not None:
-            specs[k] = ParameterSpec(k, "default", values=(float(mspec.defaults[k]),))  # type: ignore[arg-type]
-    points = _expand(ctx, specs, mspec, prefix)
-    return RunSpec(model, fusion, options, tuple(specs.values()), points)
 
+    what: ClassVar[str] = "run"
+    model: choice(lambda: MODELS) = "proposed"
+    fusion: Annotated[Any, BeforeValidator(_fusion)] = Field("bayes", validate_default=True)
+    parameters: Annotated[dict[str, Parameter], AfterValidator(_named)] | None = None
+
+    def spec(self) -> RunSpec:
+        """The run's points (errors at their key below the run)."""
+        entry = MODELS[self.model]
+        try:
+            specs = specs_of(self.parameters or {}, entry)
+            points = expand(specs, entry)
+        except ParameterProblem as exc:
+            raise fail(exc.reason, *exc.key) from None
+        return RunSpec(self.model, *self.fusion, tuple(specs.values()), points)
+
+
+class LogsSchema(Schema):
+    what: ClassVar[str] = "log"
+    a: FilePath
+    b: FilePath | None = None
+
+    @model_validator(mode="after")
+    def _two_runs(self, info: ValidationInfo):
+        if self.b == self.a:
+            raise fail(f"is the same file as logs.a ({self.a}); two-run agreement needs two runs", "b")
+        if info.context["check_files"]:
+            _must_exist(self.a, "a")
+            if self.b is not None:
+                _must_exist(self.b, "b")
+        return self
+
+
+Cells = _within(1, MAX_CELLS, " cells")
+
+
+class GridSchema(Schema):
+    what: ClassVar[str] = "grid"
+    resolution: Positive = GridSpec.resolution
+    size: numbers(2, "[nx, ny] in cells", Cells) | None = None
+    origin: numbers(2, "[x0, y0] in metres") | None = None
+
+    @model_validator(mode="after")
+    def _not_too_many(self):
+        if self.size is not None and self.size[0] * self.size[1] > MAX_CELLS:
+            raise fail(f"{self.size[0]} x {self.size[1]} cells is more than {MAX_CELLS:,}", "size")
+        return self
+
+
+class HeldoutSchema(Schema):
+    what: ClassVar[str] = "metrics.heldout"
+    cone_deg: float = HeldoutOptions.cone_deg
+    floor: float = HeldoutOptions.floor
+    bin_rule: choice(BIN_RULES) = HeldoutOptions.bin_rule
+
+    def options(self) -> HeldoutOptions:
+        problem = HeldoutOptions.problem_of(self.cone_deg, self.floor, self.bin_rule)
+        if problem is not None:
+            raise fail(problem[1], problem[0])
+        return HeldoutOptions(self.cone_deg, self.floor, self.bin_rule)
+
+
+def _family(cls, key: str) -> type:
+    """``metrics.localisation`` / ``metrics.navigation``: the numbers of the family's options class
+    (its module holds the defaults), checked by the class itself."""
+    defaults = _scalar_options(cls())
+    schema = create_model(f"{cls.__name__}Schema", __base__=Schema, what=(ClassVar[str], f"metrics.{key}"),
+                          **{k: (Whole if isinstance(v, int) else float, v) for k, v in defaults.items()})
+
+    def build(s):
+        try:
+            return cls(**s.model_dump())
+        except (ValueError, ParameterError) as exc:  # the options' own check names the field first
+            reason = str(exc)
+            name = reason.split(" ", 1)[0]
+            raise fail(reason, *([name] if name in defaults else [])) from None
+    return Annotated[schema, AfterValidator(build)]
+
+
+class MetricsSchema(Schema):
+    what: ClassVar[str] = "metrics"
+    threshold: Annotated[float, AfterValidator(_unit)] = MetricsSpec.threshold
+    window: Annotated[numbers(2, "[m, n] odd whole numbers", Annotated[Whole, AfterValidator(_odd)]),
+                      AfterValidator(_window)] = MetricsSpec.window
+    bins: _within(1, MAX_BINS) = MetricsSpec.bins
+    heldout: Annotated[HeldoutSchema, AfterValidator(HeldoutSchema.options)] = Field(default_factory=HeldoutOptions)
+    localisation: _family(LocalisationOptions, "localisation") = Field(default_factory=LocalisationOptions)
+    navigation: _family(NavigationOptions, "navigation") = Field(default_factory=NavigationOptions)
+
+    def spec(self) -> MetricsSpec:
+        return MetricsSpec(self.threshold, self.window, self.bins, self.heldout, self.localisation, self.navigation)
+
+
+def _sonars(raw: list[int]) -> tuple[int, ...]:
+    if not raw:
+        raise fail("empty list (leave it out to use every sonar)")
+    for i, s in enumerate(raw):
+        if s in raw[:i]:
+            raise fail(f"duplicate sonar {s}", i)
+    return tuple(raw)
+
+
+class SweepSchema(RunSchema):
+    """A sweep config file: one run written at the top level (``RunSchema``'s keys), or ``runs``."""
+
+    what: ClassVar[str] = ""
+    name: Annotated[str, BeforeValidator(_dirname)] | None = None
+    logs: LogsSchema
+    sonars: Annotated[list[_within(0, MAX_SONAR, " (a sonar number)")], AfterValidator(_sonars)] | None = None
+    grid: GridSchema = Field(default_factory=GridSchema)
+    runs: Annotated[list[Annotated[RunSchema, AfterValidator(RunSchema.spec)]], Field(min_length=1)] | None = None
+    max_range_policy: choice(MAX_RANGE_POLICIES) = "drop"
+    metrics: MetricsSchema = Field(default_factory=MetricsSchema)
+    truth: FilePath | None = None
+    truth_pose: Annotated[tuple[float, float, float], BeforeValidator(_pose)] | None = None
+    jobs: _within(1, MAX_JOBS, " workers, or null for all cores") | None = None
+    backend: choice(BACKENDS) = "threads"
+    scheduler: Annotated[str, BeforeValidator(_scheduler)] | None = None
+    _runs: tuple = PrivateAttr(())  # the RunSpecs, from runs or the top level
+
+    @model_validator(mode="before")
+    @classmethod
+    def _not_beside_runs(cls, data):
+        if isinstance(data, dict):
+            data = {k: v for k, v in data.items() if v is not None or k in ("logs", "name")}  # null: the default
+            if "runs" in data:
+                for k in ("model", "fusion", "parameters"):
+                    if k in data:
+                        raise fail("give it inside each entry of runs, not beside runs", k)
+        return data
+
+    @model_validator(mode="after")
+    def _consistent(self, info: ValidationInfo):
+        if self.name is None and info.context["stem"] is None:
+            raise fail("missing (required without a source file)", "name")
+        if self.truth is not None:
+            suffix = self.truth.suffix.lower()
+            if suffix not in (".yaml", ".yml", ".npy"):
+                raise fail(f"must be a world .yaml or a truth raster .npy, got {self.truth.name!r}", "truth")
+            if info.context["check_files"]:
+                _must_exist(self.truth, "truth")
+                if suffix == ".npy":
+                    _must_exist(self.truth.with_suffix(".yaml"), "truth")
+        if self.truth_pose is not None and (self.truth is None or self.truth.suffix.lower() == ".npy"):
+            raise fail("places a world or map_server truth; a raster's .yaml already places it in the log's "
+                       "frame" if self.truth is not None else "needs a truth", "truth_pose")
+        if self.scheduler is not None and self.backend != "dask":
+            raise fail(f"only applies to backend dask (backend is {self.backend!r})", "scheduler")
+        self._runs = (self.spec(),) if self.runs is None else tuple(self.runs)
+        seen: dict[tuple, int] = {}
+        for i, run in enumerate(self._runs):
+            for j, row in enumerate(run.points):
+                key = (run.model, run.fusion_label, tuple(row))
+                if key in seen:
+                    raise fail(f"point {j} repeats a point of runs[{seen[key]}]", "runs", i)
+                seen.setdefault(key, i)
+        total = sum(len(r.points) for r in self._runs)
+        if total > MAX_POINTS:
+            raise fail(f"sweep has {total} points (more than {MAX_POINTS})", "runs")
+        return self
 
 
 def parse_config(
@@ -740,7 +644,7 @@ def parse_config(
     source: Path | str | None = None,
     *,
     check_files: bool = True,
-    lines: Mapping[Key, int] | None = None,
+    lines: Mapping[tuple, int] | None = None,
 ) -> SweepConfig:
     """Check a loaded config mapping and build a :class:`SweepConfig`.
 
@@ -763,187 +667,30 @@ def parse_config(
     InputError
         On anything wrong, naming the source, line, key path and reason.
     """
-    ctx = _Ctx(source, lines)
+    doc = YamlDocument(source, data, dict(lines or {}))
     if data is None:
-        raise ctx.error((), "config is empty; expected a mapping of keys")
-    data = _mapping(ctx, (), data)
-    _check_keys(ctx, (), data, TOP_KEYS, "key")
-    base = _base_dir(source)
-
-    # name
-    if "name" in data:
-        name = data["name"]
-        if not isinstance(name, str) or not _NAME_RE.match(name) or name in (".", ".."):
-            raise ctx.error(("name",), f"must be a directory name of letters, digits, '.', '_', '-'; got {name!r}")
-    elif source is not None:
-        name = Path(source).stem
-    else:
-        raise ctx.error(("name",), "missing (required without a source file)")
-
-    # logs
-    if "logs" not in data:
-        raise ctx.error((), "logs: missing (give at least logs.a)")
-    logs_raw = _mapping(ctx, ("logs",), data["logs"])
-    _check_keys(ctx, ("logs",), logs_raw, LOG_KEYS, "log")
-    if "a" not in logs_raw:
-        raise ctx.error(("logs",), "a: missing (the log to map)")
-    log_a = _path(ctx, ("logs", "a"), logs_raw["a"], base)
-    log_b = None
-    if logs_raw.get("b") is not None:
-        log_b = _path(ctx, ("logs", "b"), logs_raw["b"], base)
-        if log_b == log_a:
-            raise ctx.error(("logs", "b"), f"is the same file as logs.a ({log_a}); two-run agreement needs two runs")
-    if check_files:
-        _must_exist(ctx, ("logs", "a"), log_a)
-        if log_b is not None:
-            _must_exist(ctx, ("logs", "b"), log_b)
-
-    # sonars
-    sonars = None
-    if data.get("sonars") is not None:
-        raw = data["sonars"]
-        if not isinstance(raw, list):
-            raise ctx.error(("sonars",), f"must be a list of sonar numbers, got {_type_name(raw)} {raw!r}")
-        if not raw:
-            raise ctx.error(("sonars",), "empty list (leave it out to use every sonar)")
-        got: list[int] = []
-        for i, s in enumerate(raw):
-            s = _integer(ctx, ("sonars", i), s)
-            _bounded(ctx, ("sonars", i), s, 0, MAX_SONAR, " (a sonar number)")
-            if s in got:
-                raise ctx.error(("sonars", i), f"duplicate sonar {s}")
-            got.append(s)
-        sonars = tuple(got)
-
-    # grid
-    grid_raw = _mapping(ctx, ("grid",), data["grid"]) if data.get("grid") is not None else {}
-    _check_keys(ctx, ("grid",), grid_raw, GRID_KEYS, "grid key")
-    resolution = 0.1
-    if grid_raw.get("resolution") is not None:
-        resolution = _number(ctx, ("grid", "resolution"), grid_raw["resolution"])
-        if resolution <= 0:
-            raise ctx.error(("grid", "resolution"), f"must be > 0 (got {grid_raw['resolution']!r})")
-    size = None
-    if grid_raw.get("size") is not None:
-        size = _pair(ctx, ("grid", "size"), grid_raw["size"], _integer)
-        for i, s in enumerate(size):
-            _bounded(ctx, ("grid", "size", i), s, 1, MAX_CELLS, " cells")
-        if size[0] * size[1] > MAX_CELLS:
-            raise ctx.error(("grid", "size"), f"{size[0]} x {size[1]} cells is more than {MAX_CELLS:,}")
-    origin = None
-    if grid_raw.get("origin") is not None:
-        origin = _pair(ctx, ("grid", "origin"), grid_raw["origin"], _number)
-    grid = GridSpec(resolution=resolution, size=size, origin=origin)
-
-    policy = _choice(ctx, ("max_range_policy",), data.get("max_range_policy", "drop"), MAX_RANGE_POLICIES)
-
-    # model(s), fusion rule(s) and parameters
-    if data.get("runs") is not None:
-        for k in RUN_KEYS:
-            if k in data:
-                raise ctx.error((k,), "give it inside each entry of runs, not beside runs")
-        raw_runs = data["runs"]
-        if not isinstance(raw_runs, list) or not raw_runs:
-            raise ctx.error(("runs",), "must be a non-empty list of {model, fusion, parameters}")
-        runs = []
-        for i, raw in enumerate(raw_runs):
-            raw = _mapping(ctx, ("runs", i), raw)
-            _check_keys(ctx, ("runs", i), raw, RUN_KEYS, "run key")
-            runs.append(_parse_run(ctx, ("runs", i), raw))
-        seen: dict[tuple, int] = {}
-        for i, run in enumerate(runs):
-            for j, row in enumerate(run.points):
-                key = (run.model, run.fusion_label, tuple(row))
-                if key in seen:
-                    raise ctx.error(("runs", i), f"point {j} repeats a point of runs[{seen[key]}]")
-                seen.setdefault(key, i)
-        total = sum(len(r.points) for r in runs)
-        if total > MAX_POINTS:
-            raise ctx.error(("runs",), f"sweep has {total} points (more than {MAX_POINTS})")
-    else:
-        runs = [_parse_run(ctx, (), data)]
-    runs = tuple(runs)
-
-    # metrics
-    mraw = _mapping(ctx, ("metrics",), data["metrics"]) if data.get("metrics") is not None else {}
-    _check_keys(ctx, ("metrics",), mraw, METRIC_KEYS, "metrics key")
-    threshold = 0.5
-    if mraw.get("threshold") is not None:
-        threshold = _number(ctx, ("metrics", "threshold"), mraw["threshold"])
-        if not 0 < threshold < 1:
-            raise ctx.error(("metrics", "threshold"), f"must be in (0, 1) (got {mraw['threshold']!r})")
-    window = (3, 3)
-    if mraw.get("window") is not None:
-        window = _pair(ctx, ("metrics", "window"), mraw["window"], _integer)
-        for i, w in enumerate(window):
-            if w < 1 or w % 2 == 0:
-                raise ctx.error(("metrics", "window", i), f"must be an odd integer >= 1 (got {w})")
-        if window == (1, 1):
-            raise ctx.error(("metrics", "window"), "[1, 1] has no neighbours; use at least [3, 1]")
-    bins = 14
-    if mraw.get("bins") is not None:
-        bins = _bounded(ctx, ("metrics", "bins"), _integer(ctx, ("metrics", "bins"), mraw["bins"]), 1, MAX_BINS)
-    heldout = _parse_heldout(ctx, ("metrics", "heldout"), mraw.get("heldout"))
-    localisation = _parse_scalar_options(ctx, ("metrics", "localisation"), mraw.get("localisation"),
-                                         LocalisationOptions)
-    navigation = _parse_scalar_options(ctx, ("metrics", "navigation"), mraw.get("navigation"), NavigationOptions)
-    metrics = MetricsSpec(threshold=threshold, window=window, bins=bins, heldout=heldout,
-                          localisation=localisation, navigation=navigation)
-
-    # truth
-    truth = None
-    if data.get("truth") is not None:
-        truth = _path(ctx, ("truth",), data["truth"], base)
-        suffix = truth.suffix.lower()
-        if suffix not in (".yaml", ".yml", ".npy"):
-            raise ctx.error(("truth",), f"must be a world .yaml or a truth raster .npy, got {truth.name!r}")
-        if check_files:
-            _must_exist(ctx, ("truth",), truth)
-            if suffix == ".npy":
-                _must_exist(ctx, ("truth",), truth.with_suffix(".yaml"))
-    truth_pose = None
-    if data.get("truth_pose") is not None:
-        if truth is None or truth.suffix.lower() == ".npy":
-            raise ctx.error(("truth_pose",), "places a world or map_server truth; a raster's .yaml already "
-                            "places it in the log's frame" if truth is not None else "needs a truth")
-        try:
-            truth_pose = check_pose(data["truth_pose"])
-        except ValueError as exc:
-            raise ctx.error(("truth_pose",), f"{exc} (x_m, y_m, th_deg of log a's start in the truth's frame)") \
-                from None
-
-    # running
-    jobs = None
-    if data.get("jobs") is not None:
-        jobs = _bounded(ctx, ("jobs",), _integer(ctx, ("jobs",), data["jobs"]), 1, MAX_JOBS,
-                        " workers, or null for all cores")
-    backend = _choice(ctx, ("backend",), data.get("backend", "threads"), BACKENDS)
-    scheduler = data.get("scheduler")
-    if scheduler is not None:
-        if backend != "dask":
-            raise ctx.error(("scheduler",), f"only applies to backend dask (backend is {backend!r})")
-        try:
-            check_scheduler(scheduler)
-        except ValueError as exc:
-            raise ctx.error(("scheduler",), str(exc)) from None
-
+        raise doc.error((), "config is empty; expected a mapping of keys")
+    base = Path.cwd() if source is None else Path(os.path.abspath(Path(source).expanduser())).parent
+    stem = None if source is None else Path(source).stem
+    cfg = validate(SweepSchema, doc, base=base, stem=stem, check_files=check_files)
+    runs = cfg._runs
     return SweepConfig(
-        name=name,
-        logs=LogPaths(a=log_a, b=log_b),
-        sonars=sonars,
-        grid=grid,
+        name=cfg.name or stem,
+        logs=LogPaths(a=cfg.logs.a, b=cfg.logs.b),
+        sonars=cfg.sonars,
+        grid=GridSpec(cfg.grid.resolution, cfg.grid.size, cfg.grid.origin),
         model=runs[0].model,
-        max_range_policy=policy,
+        max_range_policy=cfg.max_range_policy,
         parameters=runs[0].parameters,
-        metrics=metrics,
-        truth=truth,
-        jobs=jobs,
-        backend=backend,
-        scheduler=scheduler,
+        metrics=cfg.metrics.spec(),
+        truth=cfg.truth,
+        jobs=cfg.jobs,
+        backend=cfg.backend,
+        scheduler=cfg.scheduler,
         source=None if source is None else Path(source),
         runs=runs,
-        several="runs" in data and data["runs"] is not None,
-        truth_pose=truth_pose,
+        several=cfg.runs is not None,
+        truth_pose=cfg.truth_pose,
     )
 
 

@@ -8,12 +8,12 @@ import click
 import numpy as np
 
 from ..atomic import write_atomically
-from ..errors import InputError
+from ..errors import InputError, ParameterError
 from ..geometry.grid import MAX_COORDINATE_M
 from ..logs import SonarLog, read_log
 from ..mapping import grid_for_log, header_used_sonars, map_log, model_for_log, select_readings
 from ..fusion import RULES
-from ..fusion.rules import label
+from ..fusion.rules import label, parse_options
 from ..models import MODELS
 from .common import FiniteFloat, one_line_errors, parse_pair
 
@@ -29,6 +29,25 @@ def _parse_sets(values: tuple[str, ...]) -> dict:
         except ValueError:
             raise click.BadParameter(f"{name}: {value!r} is not a number", param_hint="--set") from None
     return params
+
+
+def _options_help(rule) -> str:
+    return ", ".join(f"{k} ({str(v).lower() if isinstance(v, bool) else f'{v:g}' if isinstance(v, float) else v})"
+                     for k, v in rule.defaults.items())
+
+
+def _rule_options(fusion: str, items) -> dict:
+    """``--option`` values checked by the rule's options schema; a bare NAME only for a switch."""
+    rule, options = RULES[fusion], parse_options(items)
+    defaults = rule.defaults
+    for name, value in options.items():
+        if value is True and name in defaults and not isinstance(defaults[name], bool):
+            raise click.BadParameter(f"{name} of fusion {fusion!r} is no switch: give its value, "
+                                     f"--option {name}=VALUE", param_hint="--option")
+    try:
+        return rule.check_options(options)
+    except ParameterError as exc:
+        raise click.BadParameter(str(exc), param_hint="--option") from None
 
 
 def _parse_sonars(value: str | None):
@@ -53,9 +72,10 @@ def _parse_sonars(value: str | None):
                    + "; ".join(e.help() for e in MODELS.values()) + ".")
 @click.option("--fusion", type=click.Choice(sorted(RULES)), default="bayes", show_default=True,
               help="Fusion rule: " + "; ".join(f"{r.name} ({r.title})" for r in RULES.values()) + ".")
-@click.option("--option", "rule_options", multiple=True, metavar="NAME",
-              help="Switch on an option of the fusion rule (repeatable): "
-                   + "; ".join(f"{r.name}: {', '.join(r.options)}" for r in RULES.values() if r.options) + ".")
+@click.option("--option", "rule_options", multiple=True, metavar="NAME[=VALUE]",
+              help="An option of the fusion rule (repeatable): NAME switches it on, NAME=VALUE sets it "
+                   "(a number, true/false, a word), with its default: "
+                   + "; ".join(f"{r.name}: {_options_help(r)}" for r in RULES.values() if r.defaults) + ".")
 @click.option("--gro", is_flag=True, help="With --fusion himm: apply HIMM's growth-rate operator (--option gro).")
 @click.option("--resolution", type=FiniteFloat(min=0, min_open=True), default=0.1, show_default=True, help="Cell size, metres.")
 @click.option("--size", metavar="NXxNY", help="Grid size in cells, e.g. 100x100 (default: fitted to the log).")
@@ -82,13 +102,7 @@ def map_command(log, model, sets, fusion, rule_options, gro, resolution, size, o
     params = _parse_sets(sets)
     if gro and fusion != "himm":
         raise click.BadParameter(f"only applies to --fusion himm (fusion is {fusion})", param_hint="--gro")
-    known = RULES[fusion].options
-    for name in rule_options:
-        if name not in known:
-            raise click.BadParameter(f"fusion {fusion!r} has no option {name!r}"
-                                     f" ({'its options: ' + ', '.join(known) if known else 'it has none'})",
-                                     param_hint="--option")
-    options = {name: True for name in (*rule_options, *(["gro"] if gro else []))}
+    options = _rule_options(fusion, (*rule_options, *(["gro"] if gro else [])))
     size = parse_pair(size, "x", int, "--size")
     origin = parse_pair(origin, ",", float, "--origin")
     sonar_list = _parse_sonars(sonars)

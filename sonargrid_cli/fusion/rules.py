@@ -27,7 +27,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from ..errors import ParameterError
-from ..validation import Schema, problem
+from ..validation import Schema, problem, suggest
 from .options import HimmOptions, NoOptions, RosLayerOptions
 from ..yamlfile import parse_scalar
 
@@ -104,6 +104,11 @@ class FusionRule:
 
     def check_options(self, options: Mapping[str, Any]) -> dict:
         """Every option, ``options`` checked by the rule's schema and the defaults filling the rest."""
+        known = list(self.options.model_fields)
+        for name in options:
+            if name not in known:
+                raise ParameterError(f"fusion {self.name!r} has no option {name!r}{suggest(name, known)} "
+                                     f"({'its options: ' + ', '.join(known) if known else 'it has none'})")
         try:
             return self.options.model_validate(dict(options)).model_dump()
         except ValidationError as exc:

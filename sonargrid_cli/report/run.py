@@ -435,7 +435,8 @@ class RunResults:
 
             def build(batch):  # the kernels release the GIL: one thread per core
                 fusion, part = batch
-                maps = rules.parse_label(fusion)[0].build_many(table, [b for _, b in part], 1, False).posteriors()
+                rule, options = rules.parse_label(fusion)
+                maps = rule.build_many(table, [b for _, b in part], 1, False, **options).posteriors()
                 out[[k for k, _ in part]] = maps
 
             with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:

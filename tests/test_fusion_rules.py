@@ -411,3 +411,33 @@ def test_every_rule_meets_the_fusion_interface(name):
         assert many.sampled_cells[k] == built.sampled_cells
         for column, values in many.measures().items():
             assert values[k] == pytest.approx(built.measures()[column], rel=1e-12)
+
+
+def test_himm_constants_are_options_a_kernel_takes():
+    # hand-counted, as the tests above: echo cell (10, 10) hit twice with I+ = 4 (8), then a
+    # longer reading through it takes I- = 2.5 (5.5); a third hit would pass the ceiling 9 (9.5): 9
+    cv = himm_cv(along_x((10, 10), (10, 10), (10, 14)), increment=4.0, decrement=2.5, ceiling=9.0)
+    assert cv[10, 10] == 5.5 and cv[10, 14] == 4.0 and cv[10, 3] == 0
+    cv = himm_cv(along_x(*[(10, 10)] * 3), increment=4.0, decrement=2.5, ceiling=9.0)
+    assert cv[10, 10] == 9.0
+    hm = build_himm_map(build_table(along_x((10, 10)), ROW_GRID, 15.0, 1.0), increment=4.0, ceiling=9.0)
+    assert hm.posterior()[10, 10] == pytest.approx(4 / 9)  # shown as CV / ceiling
+    with pytest.raises(ValueError, match="increment"):
+        build_himm_map(build_table(along_x((10, 10)), ROW_GRID, 15.0, 1.0), increment=-1.0)
+
+
+def test_a_rule_label_names_the_options_off_their_defaults_and_reads_back():
+    from sonargrid_cli.errors import ParameterError
+    from sonargrid_cli.fusion import rules
+
+    every = rules.get("himm").check_options({"gro": True, "increment": 1e20})
+    assert every == {"gro": True, "increment": 1e20, "decrement": 1.0, "ceiling": 15.0}
+    text = rules.label("himm", every)
+    assert text == "himm+gro+increment=1e+20"  # an exponent's + is no separator
+    assert rules.parse_label(text) == (rules.HIMM, every)
+    assert rules.label("himm", rules.HIMM.defaults) == "himm" and rules.label("bayes") == "bayes"
+    assert rules.parse_label("himm+gro")[1]["gro"] is True
+    with pytest.raises(ParameterError, match=r"fusion 'himm' option increment: expected a number \(got 'x'\)"):
+        rules.parse_label("himm+increment=x")
+    with pytest.raises(ParameterError, match="fusion 'himm' has no option 'grow' \\(did you mean 'gro'\\?\\)"):
+        rules.parse_label("himm+grow")

@@ -284,3 +284,29 @@ def test_map_switches_any_rules_option_and_refuses_one_it_lacks(tmp_path):
     assert not np.array_equal(out["clear"], out["plain"])
     bad = CliRunner().invoke(main, ["map", str(log), "--option", "gro"])  # bayes has none
     one_line_error(bad, "fusion 'bayes' has no option 'gro' (it has none)", code=2)
+
+
+def test_map_sets_a_rules_numeric_option_and_refuses_a_wrong_value(tmp_path):
+    """`--option NAME=VALUE` reaches HIMM's kernel: I+ and I- doubled with the ceiling doubled
+    double every certainty value before the clamps, so the map shown (CV / ceiling) is the same;
+    I+ alone raised to the ceiling makes every echo cell certain occupied."""
+    from .synthetic import room_log
+
+    log = room_log(tmp_path / "room.sonarlog", 30, seed=3)
+    out = {}
+    for name, extra in (("plain", []), ("doubled", ["--option", "increment=6", "--option", "decrement=2.0",
+                                                    "--option", "ceiling=30"]),
+                        ("sure", ["--option", "increment=15"])):
+        result = CliRunner().invoke(main, ["map", str(log), "--fusion", "himm", "--npy", str(tmp_path / f"{name}.npy"),
+                                           *extra])
+        assert result.exit_code == 0, result.output
+        out[name] = np.load(tmp_path / f"{name}.npy")
+        assert {"plain": "himm fusion", "doubled": "himm+ceiling=30.0+decrement=2.0+increment=6.0 fusion",
+                "sure": "himm+increment=15.0 fusion"}[name] in result.output
+    np.testing.assert_array_equal(out["doubled"], out["plain"])
+    assert np.any((out["sure"] == 1.0) & (out["plain"] < 1.0))
+    for option, words in (("increment=lots", "fusion 'himm' option increment: expected a number (got 'lots')"),
+                          ("ceiling=-1", "fusion 'himm' option ceiling: must be > 0 (got -1)"),
+                          ("increment", "increment of fusion 'himm' is no switch: give its value")):
+        bad = CliRunner().invoke(main, ["map", str(log), "--fusion", "himm", "--option", option])
+        one_line_error(bad, words, code=2)

@@ -328,6 +328,12 @@ ERROR_CASES = [
     ("name: t\nlogs: {a: x}\nmodel: standard\nparameters:\n  beta: [10, 0]\n", "sweep.yaml:5: parameters.beta: 0 < beta <= 180 fails at point 1"),
     ("name: t\nlogs: {a: x}\nmodel: standard\nparameters:\n  max_occupied: 1\n", "sweep.yaml:5: parameters.max_occupied: 0 < max_occupied < 1 fails at point 0"),
     ("name: t\nlogs: {a: x}\nmodel: standard\nparameters:\n  p4: 0.9\n", "sweep.yaml:5: parameters.p4: unknown parameter 'p4' for model 'standard'"),
+    (BASE + "fusion: {rule: himm, increment: lots}\n", "sweep.yaml:8: fusion.increment: expected a number (got 'lots')"),
+    (BASE + "fusion:\n  rule: himm\n  gro: true\n  ceiling: 0\n", "sweep.yaml:11: fusion.ceiling: must be > 0 (got 0)"),
+    (BASE + "fusion: {rule: himm, gro: 1}\n", "sweep.yaml:8: fusion.gro: expected true or false (got 1)"),
+    (BASE + "fusion: {rule: himm, grow: true}\n", "sweep.yaml:8: fusion.grow: unknown key (did you mean 'gro'?)"),
+    (BASE + "fusion: {rule: bayes, gro: true}\n", "sweep.yaml:8: fusion.gro: unknown key (known: none)"),
+    (BASE + "fusion: {rule: hmm}\n", "sweep.yaml:8: fusion.rule: must be one of bayes, dempster-shafer, himm, ros-layer; got 'hmm' (did you mean 'himm'?)"),
     ("name: t\nlogs: [x]\n", "sweep.yaml:2: logs: must be a mapping (got ['x'])"),
     ("name: t\n", "sweep.yaml: missing the key 'logs'"),
     ("", "sweep.yaml: config is empty"),
@@ -423,3 +429,17 @@ def test_a_grid_that_holds_none_of_the_readings_is_an_error(tmp_path):
                    "parameters: {p4: 0.98, p1: '1 - p4', p2: 0.1, p3: 0.5, p5: 10}\n")
     one_line_error(run_cli("sweep", cfg, "--out", tmp_path / "run", "--quiet"), str(cfg), "holds none of log a's",
                    "grid.origin is in the logs' frame")
+
+
+def test_a_rules_numeric_option_from_yaml_is_in_its_label_and_round_trips(tmp_path):
+    path = write(tmp_path, BASE + "fusion: {rule: himm, increment: 4, gro: true}\n")
+    cfg = load_config(path, check_files=False)
+    run = cfg.runs[0]
+    assert dict(run.options) == {"gro": True, "increment": 4.0, "decrement": 1.0, "ceiling": 15.0}
+    assert run.fusion_label == "himm+gro+increment=4.0"
+    assert set(cfg.labels()["fusion"]) == {"himm+gro+increment=4.0"}
+    d = cfg.to_dict()
+    assert d["fusion"] == {"rule": "himm", "gro": True, "increment": 4.0, "decrement": 1.0, "ceiling": 15.0}
+    assert parse_config(yaml.safe_load(yaml.safe_dump(d)), source=path, check_files=False).to_dict() == d
+    plain = parse_config(minimal(fusion="himm"), check_files=False).runs[0]
+    assert plain.fusion_label == "himm" and dict(plain.options)["increment"] == 3.0

@@ -142,7 +142,7 @@ def test_map_and_sweep_fill_log_facts_alike(tmp_path):
 
 
 @pytest.mark.parametrize("runs, words", [
-    ("runs: []\n", ["runs", "non-empty"]),
+    ("runs: []\n", ["runs", "must not be empty"]),
     ("runs:\n  - model: ros\n    fusion: kalman\n", ["runs[0].fusion", "kalman"]),
     ("runs:\n  - model: ros\n    fusion: {rule: himm, grow: true}\n", ["grow", "option"]),
     ("runs:\n  - model: ros\n    fusion: {rule: himm, gro: 1}\n", ["gro", "true or false"]),

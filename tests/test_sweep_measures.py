@@ -105,9 +105,9 @@ metrics:
 @pytest.mark.parametrize("text, fragment", [
     ("    cone_deg: 0\n", "sweep.yaml:10: metrics.heldout.cone_deg: must be in (0, 90] degrees (got 0.0)"),
     ("    floor: 1.5\n", "sweep.yaml:10: metrics.heldout.floor: must be in (0, 1) (got 1.5)"),
-    ("    floor: x\n", "sweep.yaml:10: metrics.heldout.floor: must be a number"),
+    ("    floor: x\n", "sweep.yaml:10: metrics.heldout.floor: expected a number (got 'x')"),
     ("    bin_rule: sum\n", "sweep.yaml:10: metrics.heldout.bin_rule:"),
-    ("    cone: 10\n", "sweep.yaml:10: metrics.heldout.cone: unknown metrics.heldout key 'cone' (did you mean 'cone_deg'?)"),
+    ("    cone: 10\n", "sweep.yaml:10: metrics.heldout.cone: unknown metrics.heldout key (did you mean 'cone_deg'?)"),
 ])
 def test_heldout_option_errors_name_file_line_and_key(tmp_path, text, fragment):
     path = tmp_path / "sweep.yaml"
@@ -134,9 +134,9 @@ TASK_BASE = BASE.replace("  heldout:\n", "")
 @pytest.mark.parametrize("text, fragment", [
     ("  localisation: {particles: 0}\n", "sweep.yaml:9: metrics.localisation.particles: particles must be >= 1"),
     ("  localisation: {particle: 10}\n",
-     "sweep.yaml:9: metrics.localisation.particle: unknown metrics.localisation key 'particle' "
+     "sweep.yaml:9: metrics.localisation.particle: unknown metrics.localisation key "
      "(did you mean 'particles'?)"),
-    ("  navigation: {pairs: x}\n", "sweep.yaml:9: metrics.navigation.pairs: must be a number"),
+    ("  navigation: {pairs: x}\n", "sweep.yaml:9: metrics.navigation.pairs: expected a whole number (got 'x')"),
     ("  navigation: {robot_radius_mm: -5}\n", "sweep.yaml:9: metrics.navigation.robot_radius_mm: robot_radius_mm"),
 ])
 def test_task_truth_option_errors_name_file_line_and_key(tmp_path, text, fragment):

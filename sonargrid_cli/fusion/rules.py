@@ -104,15 +104,19 @@ class FusionRule:
 
     def check_options(self, options: Mapping[str, Any]) -> dict:
         """Every option, ``options`` checked by the rule's schema and the defaults filling the rest."""
-        known = list(self.options.model_fields)
         for name in options:
-            if name not in known:
-                raise ParameterError(f"fusion {self.name!r} has no option {name!r}{suggest(name, known)} "
-                                     f"({'its options: ' + ', '.join(known) if known else 'it has none'})")
+            if self.lacks(name):
+                raise ParameterError(self.lacks(name))
         try:
             return self.options.model_validate(dict(options)).model_dump()
         except ValidationError as exc:
             raise ParameterError(f"fusion {self.name!r} option {problem(exc, dict(options))}") from None
+
+    def lacks(self, name: str) -> str | None:
+        """Why ``name`` is refused, when it is no option of the rule (the same words for map and a config)."""
+        known = list(self.options.model_fields)
+        return None if name in known else (f"fusion {self.name!r} has no option {name!r}{suggest(name, known)} "
+                                           f"({'its options: ' + ', '.join(known) if known else 'it has none'})")
 
     @property
     def defaults(self) -> dict:

@@ -258,7 +258,11 @@ def _fusion(v) -> tuple[str, tuple[tuple[str, Any], ...]]:
     if "rule" not in v:
         raise fail(f"a fusion mapping needs 'rule' (one of {', '.join(_rules.RULES)})")
     rule = _rules.RULES[one_of(v["rule"], list(_rules.RULES), "rule")]
-    options = within(rule.options, {k: x for k, x in v.items() if k != "rule"})
+    options = {k: x for k, x in v.items() if k != "rule"}
+    for k in options:
+        if rule.lacks(k):
+            raise fail(rule.lacks(k), k)
+    options = within(rule.options, options)
     return rule.name, tuple(options.model_dump().items())
 
 

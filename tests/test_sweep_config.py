@@ -269,35 +269,35 @@ def test_expressions_agree_with_python(text):
 
 ERROR_CASES = [
     # (yaml text, expected "line: keypath: reason" fragment)
-    (BASE + "parameter:\n  p2: 0.1\n", "sweep.yaml:8: parameter: unknown key 'parameter' (did you mean 'parameters'?)"),
-    (BASE + "grid:\n  resolutoin: 0.1\n", "sweep.yaml:9: grid.resolutoin: unknown grid key 'resolutoin' (did you mean 'resolution'?)"),
-    (BASE + "metrics:\n  bin: 14\n", "sweep.yaml:9: metrics.bin: unknown metrics key 'bin' (did you mean 'bins'?)"),
-    (BASE + "  p2: {min: 0.05, max: 0.2, stp: 0.05}\n", "sweep.yaml:8: parameters.p2.stp: unknown range key 'stp' (did you mean 'step'?)"),
+    (BASE + "parameter:\n  p2: 0.1\n", "sweep.yaml:8: parameter: unknown key (did you mean 'parameters'?) (known: backend, fusion,"),
+    (BASE + "grid:\n  resolutoin: 0.1\n", "sweep.yaml:9: grid.resolutoin: unknown grid key (did you mean 'resolution'?) (known: origin, resolution, size)"),
+    (BASE + "metrics:\n  bin: 14\n", "sweep.yaml:9: metrics.bin: unknown metrics key (did you mean 'bins'?)"),
+    (BASE + "  p2: {min: 0.05, max: 0.2, stp: 0.05}\n", "sweep.yaml:8: parameters.p2.stp: unknown range key (did you mean 'step'?) (known: max, min, step)"),
     (BASE + "  p6: [1, 2]\n", "sweep.yaml:8: parameters.p6: unknown parameter 'p6' for model 'proposed'"),
-    (BASE.replace("  a: run-1.sonarlog", "  a: run-1.sonarlog\n  c: x"), "sweep.yaml:4: logs.c: unknown log 'c'"),
+    (BASE.replace("  a: run-1.sonarlog", "  a: run-1.sonarlog\n  c: x"), "sweep.yaml:4: logs.c: unknown log key (known: a, b)"),
     (BASE + "  p2: {min: 0.05, max: 0.2, step: 0}\n", "sweep.yaml:8: parameters.p2.step: must be > 0 (got 0)"),
     (BASE + "  p2:\n    min: 0.05\n    max: 0.2\n    step: -0.05\n", "sweep.yaml:11: parameters.p2.step: must be > 0 (got -0.05)"),
     (BASE + "  p2: {min: 0.3, max: 0.2, step: 0.05}\n", "sweep.yaml:8: parameters.p2: min must be <= max"),
-    (BASE + "  p2: {min: 0.05, max: 0.2}\n", "sweep.yaml:8: parameters.p2: range needs min, max and step; 'step' is missing"),
-    (BASE + "  p2: []\n", "sweep.yaml:8: parameters.p2: empty list"),
+    (BASE + "  p2: {min: 0.05, max: 0.2}\n", "sweep.yaml:8: parameters.p2: missing the key 'step'"),
+    (BASE + "  p2: []\n", "sweep.yaml:8: parameters.p2: must not be empty (got [])"),
     (BASE + "  p2: [0.1, 0.1]\n", "parameters.p2[1]: duplicate value"),
-    (BASE + "  p2: [0.1, abc]\n", "parameters.p2[1]: must be a number, got a string 'abc'"),
-    (BASE + "  p2: {min: '1e-3', max: 0.2, step: 0.05}\n", "parameters.p2.min: must be a number, got a string '1e-3' (a quoted number"),
-    (BASE + "  p2: true\n", "sweep.yaml:8: parameters.p2: must be a number, got a boolean True"),
-    (BASE + "grid:\n  resolution: fine\n", "sweep.yaml:9: grid.resolution: must be a number"),
+    (BASE + "  p2: [0.1, abc]\n", "sweep.yaml:8: parameters.p2[1]: expected a number (got 'abc')"),
+    (BASE + "  p2: {min: '1e-3', max: 0.2, step: 0.05}\n", "parameters.p2.min: expected a number (got '1e-3': write a number without quotes)"),
+    (BASE + "  p2: true\n", "sweep.yaml:8: parameters.p2: expected a number (got True)"),
+    (BASE + "grid:\n  resolution: fine\n", "sweep.yaml:9: grid.resolution: expected a number (got 'fine')"),
     (BASE + "grid:\n  resolution: 0\n", "sweep.yaml:9: grid.resolution: must be > 0"),
-    (BASE + "grid:\n  size: [100]\n", "sweep.yaml:9: grid.size: must be a list of two values"),
+    (BASE + "grid:\n  size: [100]\n", "sweep.yaml:9: grid.size: expected [nx, ny] in cells (got [100])"),
     (BASE + "grid:\n  size: [100, 0]\n", "grid.size[1]: must be in 1..50000000 cells (got 0)"),
     (BASE + "grid:\n  size: [100000, 100000]\n", "sweep.yaml:9: grid.size: 100000 x 100000 cells is more than 50,000,000"),
     (BASE + "grid:\n  size: [BIG, 1]\n", "sweep.yaml:9: grid.size[0]: must be in 1..50000000 cells (got 1000"),
-    (BASE + "grid:\n  resolution: BIG\n", "sweep.yaml:9: grid.resolution: must be a finite number, got 1000000000000000000000000000000000000... (400"),
-    (BASE + "  p2: [0.1, BIG]\n", "sweep.yaml:8: parameters.p2[1]: must be a finite number"),
-    (BASE + "  p2: {min: 0.05, max: BIG, step: 0.05}\n", "sweep.yaml:8: parameters.p2.max: must be a finite number"),
-    (BASE + "grid: 0.1\n", "sweep.yaml:8: grid: must be a mapping, got a number 0.1"),
-    (BASE + "metrics:\n  bins: 1.5\n", "sweep.yaml:9: metrics.bins: must be an integer"),
+    (BASE + "grid:\n  resolution: BIG\n", "sweep.yaml:9: grid.resolution: must be finite (got 100000000000000000000000000000000000000000000000000000000... (400 characters))"),
+    (BASE + "  p2: [0.1, BIG]\n", "sweep.yaml:8: parameters.p2[1]: must be finite (got 1000"),
+    (BASE + "  p2: {min: 0.05, max: BIG, step: 0.05}\n", "sweep.yaml:8: parameters.p2.max: must be finite (got 1000"),
+    (BASE + "grid: 0.1\n", "sweep.yaml:8: grid: must be a mapping (got 0.1)"),
+    (BASE + "metrics:\n  bins: 1.5\n", "sweep.yaml:9: metrics.bins: expected a whole number (got 1.5)"),
     (BASE + "metrics:\n  window: [3, 4]\n", "metrics.window[1]: must be an odd integer"),
     (BASE + "metrics:\n  threshold: 1.2\n", "metrics.threshold: must be in (0, 1)"),
-    (BASE + "jobs: two\n", "sweep.yaml:8: jobs: must be an integer"),
+    (BASE + "jobs: two\n", "sweep.yaml:8: jobs: expected a whole number (got 'two')"),
     (BASE + "jobs: 0\n", "sweep.yaml:8: jobs: must be in 1..1024 workers, or null for all cores (got 0)"),
     (BASE + "jobs: 1000000000000000000000000000000\n", "sweep.yaml:8: jobs: must be in 1..1024 workers"),
     (BASE + "jobs: BIG\n", "sweep.yaml:8: jobs: must be in 1..1024 workers"),
@@ -315,7 +315,7 @@ ERROR_CASES = [
     (BASE + "name: a/b\n", "name: duplicate key"),
     (BASE.replace("name: t", "name: ../up"), "sweep.yaml:1: name: must be a directory name"),
     (BASE + "truth: world.png\n", "sweep.yaml:8: truth: must be a world .yaml or a truth raster .npy"),
-    (BASE.replace("logs:\n  a: run-1.sonarlog\n", "logs:\n  b: run-2.sonarlog\n"), "sweep.yaml:2: logs: a: missing"),
+    (BASE.replace("logs:\n  a: run-1.sonarlog\n", "logs:\n  b: run-2.sonarlog\n"), "sweep.yaml:2: logs: missing the key 'a'"),
     (BASE.replace("  a: run-1.sonarlog", "  a: run-1.sonarlog\n  b: ./run-1.sonarlog"), "sweep.yaml:4: logs.b: is the same file as logs.a"),
     (BASE.replace('"1 - p4"', '"1 - p9"'), "sweep.yaml:7: parameters.p1: tie '1 - p9' names unknown parameter 'p9'"),
     (BASE.replace('"1 - p4"', '"p4.real"'), "sweep.yaml:7: parameters.p1: bad tie: 'p4.real': attribute access not allowed"),
@@ -328,10 +328,16 @@ ERROR_CASES = [
     ("name: t\nlogs: {a: x}\nmodel: standard\nparameters:\n  beta: [10, 0]\n", "sweep.yaml:5: parameters.beta: 0 < beta <= 180 fails at point 1"),
     ("name: t\nlogs: {a: x}\nmodel: standard\nparameters:\n  max_occupied: 1\n", "sweep.yaml:5: parameters.max_occupied: 0 < max_occupied < 1 fails at point 0"),
     ("name: t\nlogs: {a: x}\nmodel: standard\nparameters:\n  p4: 0.9\n", "sweep.yaml:5: parameters.p4: unknown parameter 'p4' for model 'standard'"),
-    ("name: t\nlogs: [x]\n", "sweep.yaml:2: logs: must be a mapping, got a list"),
-    ("name: t\n", "sweep.yaml: logs: missing"),
+    (BASE + "fusion: {rule: himm, increment: lots}\n", "sweep.yaml:8: fusion.increment: expected a number (got 'lots')"),
+    (BASE + "fusion:\n  rule: himm\n  gro: true\n  ceiling: 0\n", "sweep.yaml:11: fusion.ceiling: must be > 0 (got 0)"),
+    (BASE + "fusion: {rule: himm, gro: 1}\n", "sweep.yaml:8: fusion.gro: expected true or false (got 1)"),
+    (BASE + "fusion: {rule: himm, grow: true}\n", "sweep.yaml:8: fusion.grow: fusion 'himm' has no option 'grow' (did you mean 'gro'?) (its options: gro, increment, decrement, ceiling)"),
+    (BASE + "fusion: {rule: bayes, gro: true}\n", "sweep.yaml:8: fusion.gro: fusion 'bayes' has no option 'gro' (it has none)"),
+    (BASE + "fusion: {rule: hmm}\n", "sweep.yaml:8: fusion.rule: must be one of bayes, dempster-shafer, himm, ros-layer; got 'hmm' (did you mean 'himm'?)"),
+    ("name: t\nlogs: [x]\n", "sweep.yaml:2: logs: must be a mapping (got ['x'])"),
+    ("name: t\n", "sweep.yaml: missing the key 'logs'"),
     ("", "sweep.yaml: config is empty"),
-    ("- 1\n- 2\n", "sweep.yaml: must be a mapping, got a list"),
+    ("- 1\n- 2\n", "sweep.yaml: must be a YAML mapping (got [1, 2])"),
     ("name: t\nlogs: {a: x\n", "sweep.yaml:3: invalid YAML"),
 ]
 
@@ -423,3 +429,17 @@ def test_a_grid_that_holds_none_of_the_readings_is_an_error(tmp_path):
                    "parameters: {p4: 0.98, p1: '1 - p4', p2: 0.1, p3: 0.5, p5: 10}\n")
     one_line_error(run_cli("sweep", cfg, "--out", tmp_path / "run", "--quiet"), str(cfg), "holds none of log a's",
                    "grid.origin is in the logs' frame")
+
+
+def test_a_rules_numeric_option_from_yaml_is_in_its_label_and_round_trips(tmp_path):
+    path = write(tmp_path, BASE + "fusion: {rule: himm, increment: 4, gro: true}\n")
+    cfg = load_config(path, check_files=False)
+    run = cfg.runs[0]
+    assert dict(run.options) == {"gro": True, "increment": 4.0, "decrement": 1.0, "ceiling": 15.0}
+    assert run.fusion_label == "himm+gro+increment=4.0"
+    assert set(cfg.labels()["fusion"]) == {"himm+gro+increment=4.0"}
+    d = cfg.to_dict()
+    assert d["fusion"] == {"rule": "himm", "gro": True, "increment": 4.0, "decrement": 1.0, "ceiling": 15.0}
+    assert parse_config(yaml.safe_load(yaml.safe_dump(d)), source=path, check_files=False).to_dict() == d
+    plain = parse_config(minimal(fusion="himm"), check_files=False).runs[0]
+    assert plain.fusion_label == "himm" and dict(plain.options)["increment"] == 3.0

@@ -118,9 +118,6 @@ class HeldoutOptions:
     def keys(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))
 
-    def with_values(self, **values) -> "HeldoutOptions":
-        return replace(self, **values)
-
 
 # ------------------------------------------------------------------ geometry (once per sweep)
 

@@ -185,15 +185,6 @@ class TcpEndpoint:
         conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         return conn
 
-    def _client_alive(self) -> bool:
-        """False when the current client has hung up (its EOF not read yet)."""
-        try:
-            return self.client.recv(1, socket.MSG_PEEK) != b""
-        except BlockingIOError:
-            return True
-        except OSError:
-            return False
-
     def read(self) -> bytes:
         if self.client is None:
             return b""

@@ -72,11 +72,13 @@ def test_the_section_says_where_each_models_defaults_come_from(tmp_path):
 
     from sonargrid_cli.geometry import Grid
     from sonargrid_cli.report.document import Table
+    from sonargrid_cli.report.drawing import Drawer
     from sonargrid_cli.report.peers import peers_section
 
     grid = Grid(0.1, 4, 3)
     source = SimpleNamespace(for_params=lambda *a: np.full(grid.shape, 0.5), grid=lambda: grid)
-    section = peers_section(SimpleNamespace(results=results()), source, lambda name: tmp_path / f"{name}.png")
+    section = peers_section(SimpleNamespace(results=results()), source, lambda name: tmp_path / f"{name}.png",
+                            Drawer(workers=0).draw)
     tables = {b.caption: b for b in section.blocks if isinstance(b, Table)}
     sources = dict(tables["Where each model's default parameters come from (the 'default' column)"].rows)
     assert set(sources) == {"proposed", "standard", "ros"}

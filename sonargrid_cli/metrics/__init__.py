@@ -13,7 +13,7 @@ unknown. The exact definitions are in ``shared/spec/metrics.md``:
   :func:`occupied_f1`, :func:`truth_auc`, :func:`truth_ll` (``truth``);
 - held-out prediction (readings a map was not built from): module ``heldout``;
 - over a sweep: :func:`histogram_choice`, :func:`minimum_choice`,
-  :func:`mean_choice`, :func:`lexicographic_choice`, :func:`spearman`, :func:`regret` (``selection``);
+  :func:`mean_choice`, :func:`lexicographic_choice`, :func:`spearman` (and its :func:`average_ranks`), :func:`regret` (``selection``);
 - task truth, what a robot can do with a map: :func:`localisation_scores` with
   :class:`LocalisationOptions` (``localisation``, Monte Carlo localisation of log b in each
   map) and :func:`navigation_scores` with :class:`NavigationOptions` (``navigation``, paths
@@ -77,6 +77,7 @@ __all__ = [
     "DEFAULT_BINS",
     "HistogramChoice",
     "Regret",
+    "average_ranks",
     "histogram_choice",
     "lexicographic_choice",
     "mean_choice",
@@ -113,7 +114,7 @@ __all__ = [
     "navigation_scores",
 ]
 
-_SELECTION = ("DEFAULT_BINS", "HistogramChoice", "Regret", "histogram_choice", "lexicographic_choice",
+_SELECTION = ("DEFAULT_BINS", "HistogramChoice", "Regret", "average_ranks", "histogram_choice", "lexicographic_choice",
               "mean_choice", "minimum_choice", "regret", "spearman")
 _TASK_TRUTH = {name: ".localisation" for name in ("LOCALISATION_COLUMNS", "LocalisationOptions", "localisation_scores")}
 _TASK_TRUTH.update({name: ".navigation" for name in ("NAVIGATION_COLUMNS", "NavigationOptions", "navigation_scores")})

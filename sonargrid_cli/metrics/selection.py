@@ -194,6 +194,19 @@ def lexicographic_choice(columns, higher_is_better) -> int:
     return int(pos[np.lexsort(sort_keys)[0]])
 
 
+def average_ranks(values) -> np.ndarray:
+    """1-based ranks of ``values``, ties sharing their average rank: ``scipy.stats.rankdata``'s
+    default, exactly (half-integers), without importing scipy.stats (over a second)."""
+    v = np.asarray(values, dtype=float).ravel()
+    order = np.argsort(v, kind="mergesort")
+    ordered = v[order]
+    first = np.flatnonzero(np.r_[True, ordered[1:] != ordered[:-1]])  # each run of equal values
+    counts = np.diff(np.r_[first, v.size])
+    ranks = np.empty(v.size)
+    ranks[order] = np.repeat(first + (counts + 1) / 2, counts)
+    return ranks
+
+
 def spearman(a, b) -> float:
     """Spearman rank correlation of two sequences, with average ranks for ties.
 
@@ -216,10 +229,8 @@ def spearman(a, b) -> float:
     x, y = x[keep], y[keep]
     if x.size < 2:
         return float("nan")
-    from scipy import stats  # slow to import; sweep workers never rank
-
-    rx = stats.rankdata(x)
-    ry = stats.rankdata(y)
+    rx = average_ranks(x)
+    ry = average_ranks(y)
     dx = rx - rx.mean()
     dy = ry - ry.mean()
     sxx, syy = float(dx @ dx), float(dy @ dy)

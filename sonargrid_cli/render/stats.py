@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .maps import plt, save_figure
+from .figure import new_figure, save_figure
 
 
 def save_stats_png(path: str | Path, tables: dict[str, pd.DataFrame],
@@ -17,7 +17,8 @@ def save_stats_png(path: str | Path, tables: dict[str, pd.DataFrame],
     ``incidence``: log name -> :func:`~sonargrid_cli.analysis.stats.incidence_stats` table."""
     incidence = {k: v for k, v in (incidence or {}).items() if v is not None}
     panels = 3 if incidence else 2
-    fig, axes = plt.subplots(1, panels, figsize=(4.6 * panels, 3.8), dpi=110)
+    fig = new_figure(4.6 * panels, 3.8)
+    axes = fig.subplots(1, panels)
     names = list(tables)
     width = 0.8 / max(len(names), 1)
     colours = ["tab:blue", "tab:orange", "tab:green", "tab:red"]

@@ -10,6 +10,7 @@ and the run's facts.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 from dataclasses import dataclass
@@ -21,6 +22,8 @@ import yaml
 from ..errors import InputError, ParameterError, SonargridError
 from ..metrics import map_score, split_truth
 from . import figures_models, figures_sweep
+from .drawing import Drawer
+from .timing import timed
 from .document import Document, Figure, Pre, Section, Table, Text
 from .explorer import explorer_section, kept_thumbnails
 from .html import render_html
@@ -48,6 +51,9 @@ class ReportOutcome:
     status: str
     summary: dict
     warnings: tuple[str, ...] = ()  # about the run's files, one line each (the CLI prints them)
+    #: wall and CPU seconds of each phase of this process, and of each figure where it was drawn (``timing``)
+    seconds: dict = dataclasses.field(default_factory=dict)
+    figure_seconds: dict = dataclasses.field(default_factory=dict)
 
 
 def _clean(value):
@@ -98,6 +104,17 @@ def _checked_bins(bins: int | None, run: Run) -> int:
     return value
 
 
+def _timed(section):
+    """A section's method, its wall and CPU seconds kept in ``self.seconds`` under its name."""
+
+    @functools.wraps(section)
+    def method(self, *args, **kwargs):
+        with timed(self.seconds, section.__name__.removesuffix("_section")):
+            return section(self, *args, **kwargs)
+
+    return method
+
+
 class _Builder:
     def __init__(self, run: Run, out_dir: Path, bins: int | None):
         self.all_run = run  # every model x rule of the sweep: the Peers section compares them
@@ -111,9 +128,14 @@ class _Builder:
         self.source = MapSource(run)
         self.summary: dict = {}
         self.notes: list[str] = []
+        self.seconds: dict[str, tuple[float, float]] = {}  # per phase (``timing``)
 
     def fig(self, name: str) -> Path:
         return self.fig_dir / f"{name}.png"
+
+    def draw(self, fn, *args, name: str, **kwargs) -> Path:
+        """Figure ``name``, drawn by ``fn`` (in a worker process where there are some: ``drawing``)."""
+        return self.drawer.draw(fn, *args, path=self.fig(name), **kwargs)
 
     def map_or_note(self, section: Section, what: str, get):
         """A map from ``get()``, or None with a note in the section when it cannot be had."""
@@ -130,37 +152,38 @@ class _Builder:
         return float(map_score(post, occupied, observable))
 
     # ------------------------------------------------------------------ sections
+    @_timed
     def models_section(self) -> Section:
         s = Section("models", "1. The sensor models")
         s.add(Text("Lengths are in grid cells (the paper's units), angles in degrees; red is occupied "
                    "(P(s|O) > 0.5), blue empty, white unknown (0.5)."))
-        s.add(Figure(figures_models.figure2(self.fig("fig2_standard_model")),
+        s.add(Figure(self.draw(figures_models.figure2, name="fig2_standard_model"),
                      "Figure 2: Murphy's standard model (eqs. 1-4) for one reading, as a 2D image (left) and a 3D "
                      "surface (right). Note the red cells at the outer corners of the empty Region 2 and the blue "
                      "cells at the corners of Region 1: the discrepancies the paper criticises."))
-        s.add(Figure(figures_models.figure3(self.fig("fig3_standard_axis")),
+        s.add(Figure(self.draw(figures_models.figure3, name="fig3_standard_axis"),
                      "Figure 3: the standard model along its acoustic axis (alpha = 0) for s = 5, Max_occupied = "
                      "0.9, tolerance ±0.5. Region 1 is highest at its near edge, not at the echo, and Region 2 "
                      "starts at exactly 0, so a cell seen empty once can never be updated again."))
-        s.add(Figure(figures_models.figure5(self.fig("fig5_proposed_model")),
+        s.add(Figure(self.draw(figures_models.figure5, name="fig5_proposed_model"),
                      "Figure 5: the proposed parameterised model at s = 7.5 cells with the Figure 6 parameters, "
                      "2D (left) and 3D (right): the peak is at the echo, Region 2 stays below 0.5 and Region 1 "
                      "above it everywhere in the cone."))
-        s.add(Figure(figures_models.proposed_profiles(self.fig("proposed_profiles")),
+        s.add(Figure(self.draw(figures_models.proposed_profiles, name="proposed_profiles"),
                      "The proposed model's parameters: along the axis (left) P1 is the lowest value at r = 0, P2 "
                      "the margin between known and unknown (0.5 ± P2), P3 the half-width of Region 1 and P4 the "
                      "peak at r = s; across the cone (right) the value falls linearly to 0.5 at alpha = P5."))
         return s
 
+    @_timed
     def compare_section(self) -> Section:
         s = Section("compare", "2. Standard against proposed (Figure 6)")
         try:
             from ..mapping import map_log, model_for_log
-            from ..sweep.prepare import load_logs
 
             cfg = self.source.config()
             grid = self.source.grid()
-            log = load_logs(cfg)["a"]
+            log = self.source.frame().logs["a"]
             std_model = model_for_log("standard", FIG6_STANDARD, log, grid.resolution)
             prop_model = model_for_log("proposed", FIG6_PROPOSED, log, grid.resolution)
             std = map_log(log, std_model, grid, cfg.max_range_policy).posterior
@@ -175,8 +198,8 @@ class _Builder:
         if scores["standard"] is not None:
             std_title += f"\ntrue map score {scores['standard']:.1f}"
             prop_title += f"\ntrue map score {scores['proposed']:.1f}"
-        path = figures_sweep.maps_figure([(std_title, std), (prop_title, prop)], grid,
-                                         self.fig("fig6_standard_vs_proposed"), ncols=2, panel_inches=5.0)
+        path = self.draw(figures_sweep.maps_figure, [(std_title, std), (prop_title, prop)], grid,
+                         name="fig6_standard_vs_proposed", ncols=2, panel_inches=5.0)
         s.add(Figure(path, "Figure 6: maps of the same log (run a) by the standard model (left) and the proposed model "
                            "(right) with the same common parameters (beta = P5 = 15, tolerance = P3 = 1.0, "
                            "Max_occupied = P4 = 0.98; P1 = 0.02, P2 = 0.15). Red occupied, blue empty, white unknown."))
@@ -198,6 +221,7 @@ class _Builder:
         self.summary["figure6"] = facts
         return s
 
+    @_timed
     def vsdns_section(self, tables: dict | None) -> Section:
         s = Section("vsdns", "3. VSDNS over the sweep (Figures 7 and 8, Tables 1 and 2)")
         run = self.run
@@ -206,7 +230,7 @@ class _Builder:
             return s
         if tables["n_missing"]:
             s.add(Text(f"{tables['n_missing']} points have no VSDNS (failed) and are left out."))
-        s.add(Figure(figures_sweep.histogram_figure(tables, self.fig("fig7_vsdns_histogram")),
+        s.add(Figure(self.draw(figures_sweep.histogram_figure, tables, name="fig7_vsdns_histogram"),
                      f"Figure 7: histogram of the VSDNS of all {tables['n_values']} maps in {tables['bins']} "
                      "equal-width bins. The lowest bin (red), the paper's \"flat interval\", holds the sets "
                      "Table 2 lists; lower VSDNS is better according to the paper."))
@@ -243,7 +267,7 @@ class _Builder:
                 title += f"\ntrue map score {c['map_score']:.1f}"
             panels.append((_wrap(title), post))
         if panels:
-            s.add(Figure(figures_sweep.maps_figure(panels, self.source.grid(), self.fig("fig8_vsdns_choices")),
+            s.add(Figure(self.draw(figures_sweep.maps_figure, panels, self.source.grid(), name="fig8_vsdns_choices"),
                          "Figure 8: the maps of Table 1's three choices: (d) the mean of the lowest bin's sets, (e) "
                          "the set with the minimum VSDNS, (f) the set nearest the mean VSDNS (the paper's "
                          "sub-figure letters)."))
@@ -252,8 +276,8 @@ class _Builder:
         rows_t = tendencies(run, "vsdns", lowest)
         self.summary["tendencies"] = rows_t
         if rows_t:
-            s.add(Figure(figures_sweep.tendencies_figure(run.results, rows_t, tables["lowest_bin"]["to"],
-                                                         self.fig("vsdns_tendencies")),
+            s.add(Figure(self.draw(figures_sweep.tendencies_figure, run.results, rows_t, tables["lowest_bin"]["to"],
+                                   name="vsdns_tendencies"),
                          "The stability test: VSDNS of every set (grey dots) against each swept parameter, with the "
                          "mean (blue) and minimum (red) at each value; the dotted line is the top of the lowest bin."))
             s.add(Text("Tendencies: " + tendency_sentence(rows_t)))
@@ -267,6 +291,7 @@ class _Builder:
         self.summary["vsdns"] = tables
         return s
 
+    @_timed
     def measures_section(self) -> Section:
         s = Section("measures", "4. The derivative and two-run measures (Figures 9 and 10)")
         run = self.run
@@ -297,10 +322,11 @@ class _Builder:
             title = f"Best by {name}: " + params_text(best["params"], run.model)
             if best["map_score"] is not None:
                 title += f"\ntrue map score {best['map_score']:.1f}"
-            s.add(Figure(figures_sweep.maps_figure([(_wrap(title, 44), post)], self.source.grid(), self.fig(fig),
-                                                   ncols=1, panel_inches=5.5), caption))
+            s.add(Figure(self.draw(figures_sweep.maps_figure, [(_wrap(title, 44), post)], self.source.grid(), name=fig,
+                                   ncols=1, panel_inches=5.5), caption))
         return s
 
+    @_timed
     def truth_section(self, analysis: dict | None) -> Section:
         s = Section("truth", "5. Against the true map: which measure finds good maps?")
         run = self.run
@@ -315,8 +341,8 @@ class _Builder:
                 if post is not None:
                     title = _wrap(f"{rec['label']}'s pick\n" + params_text(self.summary["recommendation"]["params"],
                                                                              run.model), 44)
-                    s.add(Figure(figures_sweep.maps_figure([(title, post)], self.source.grid(),
-                                                           self.fig("recommended")), "The recommended set's map."))
+                    s.add(Figure(self.draw(figures_sweep.maps_figure, [(title, post)], self.source.grid(),
+                                                   name="recommended"), "The recommended set's map."))
             return s
         s.add(Text("Every map is scored against the true map with Martin and Moravec's map score (sum over cells "
                    "of 1 + log2(p·t + (1-p)·(1-t)); higher is better). Each ground-free measure is then judged by "
@@ -341,13 +367,13 @@ class _Builder:
                 panels.append((_wrap(f"{m['name']}'s pick (score {m['picked_score']:.1f}, #{m['picked_rank']})\n"
                                      + params_text(m["picked_params"], run.model), 40), pick))
         if panels:
-            s.add(Figure(figures_sweep.maps_figure(panels, grid, self.fig("truth_best_and_picks"), ncols=4,
-                                                   panel_inches=3.6),
+            s.add(Figure(self.draw(figures_sweep.maps_figure, panels, grid, name="truth_best_and_picks", ncols=4,
+                                   panel_inches=3.6),
                          "The true map, the truly best map of the sweep, and beside them the map each ground-free "
                          "measure picks, with its true score and its rank by true score (#1 = best)."))
         coloured = "known_cells" in run.results
-        s.add(Figure(figures_sweep.scatter_figure(run.results, analysis["measures"], best["point"],
-                                                  self.fig("truth_scatter")),
+        s.add(Figure(self.draw(figures_sweep.scatter_figure, run.results, analysis["measures"], best["point"],
+                               name="truth_scatter"),
                      "Each ground-free measure (x) against the true map score (y) over the sweep; the red star is "
                      "the set the measure picks, the green ring the truly best map. A measure that finds good maps "
                      "puts its star on the ring."
@@ -442,13 +468,14 @@ class _Builder:
                      "partial (known cells controlled)", f"median within {label}", f"min within {label}",
                      f"max within {label}", "coverage confound"), tuple(rows)))
         if group and any((m.get("within_group") or {}).get("n_groups") for m in analysis["measures"]):
-            s.add(Figure(figures_sweep.within_groups_figure(analysis["measures"], label,
-                                                            self.fig("truth_within_groups"), (WEAK_RHO, GOOD_RHO)),
+            s.add(Figure(self.draw(figures_sweep.within_groups_figure, analysis["measures"], label,
+                                   name="truth_within_groups", levels=(WEAK_RHO, GOOD_RHO)),
                          f"Each measure's oriented Spearman with the true map score within each group of equal "
                          f"{label} (the cone width): with the width, and so most of the coverage, held fixed, "
                          "does the measure still rank the maps like the truth? The dashed lines mark "
                          f"{WEAK_RHO:g} and {GOOD_RHO:g}."))
 
+    @_timed
     def explorer(self) -> Section | None:
         """The explorer over every map of the paper sections' points that did not fail (``explorer``)."""
         if self.run.ok.empty:
@@ -458,6 +485,7 @@ class _Builder:
         except SonargridError as exc:
             return Section("explorer", "5b. Explorer").add(Text(f"The maps could not be built: {exc}", "warning"))
 
+    @_timed
     def facts_section(self) -> Section:
         s = Section("facts", "6. Run facts")
         run, man = self.run, self.run.manifest
@@ -511,6 +539,10 @@ class _Builder:
 
     # ------------------------------------------------------------------ all
     def build(self) -> ReportOutcome:
+        with Drawer() as self.drawer:
+            return self._build()
+
+    def _build(self) -> ReportOutcome:
         run = self.run
         doc = Document(f"sonargrid report: {run.config.get('name', run.dir.name)} ({run.model} model)")
         done, failed = len(run.results), int(run.results["error"].notna().sum()) if "error" in run.results else 0
@@ -536,9 +568,10 @@ class _Builder:
                                "status": run.status, "complete": run.complete, "n_points": run.n_points,
                                "done": done, "failed": failed, "parameters": list(run.parameters),
                                "bins": self.bins}
-        tables = vsdns_tables(run, self.bins) if done else None
-        analysis = truth_analysis(run) if done else None
-        reproduced = reproduction_section(run.results, self.bins) if done else None
+        with timed(self.seconds, "numbers"):
+            tables = vsdns_tables(run, self.bins) if done else None
+            analysis = truth_analysis(run) if done else None
+            reproduced = reproduction_section(run.results, self.bins) if done else None
         if reproduced is not None:
             self.summary["reproduction"] = [
                 {"caption": b.caption, "columns": list(b.columns), "rows": [list(r) for r in b.rows]}
@@ -547,7 +580,9 @@ class _Builder:
                         *([reproduced] if reproduced is not None else []),
                         self.measures_section(), self.truth_section(analysis),
                         *[e for e in [self.explorer()] if e is not None], self.facts_section()]
-        doc.sections += [p for p in [peers_section(self.all_run, self.source, self.fig)] if p is not None]
+        with timed(self.seconds, "peers"):
+            doc.sections += [p for p in [peers_section(self.all_run, self.source, self.fig, self.drawer.draw)]
+                             if p is not None]
         if run is not self.all_run:
             model, fusion = combinations(self.all_run.results)[0]
             doc.banner.append(Text(f"This sweep holds {len(combinations(self.all_run.results))} model x rule runs: "
@@ -559,14 +594,18 @@ class _Builder:
         self.summary["figures"] = [f"figures/{p.name}" for p in figures]
         self.summary["notes"] = run.notes
         self.summary["warnings"] = list(self.all_run.warnings)
-        self.summary["ros_maps"] = export_best_maps(self.source, self.summary, self.out)  # map_server pairs
+        with timed(self.seconds, "ros maps"):
+            self.summary["ros_maps"] = export_best_maps(self.source, self.summary, self.out)  # map_server pairs
         summary = _clean(self.summary)
-        (self.out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False))
-        (self.out / "summary.md").write_text(render_markdown(doc, self.out))
-        index = self.out / "index.html"
-        index.write_text(render_html(doc), encoding="utf-8")
+        with timed(self.seconds, "waiting for the figures"):
+            self.drawer.wait()  # the pages embed or link the figures
+        with timed(self.seconds, "writing"):
+            (self.out / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False))
+            (self.out / "summary.md").write_text(render_markdown(doc, self.out))
+            index = self.out / "index.html"
+            index.write_text(render_html(doc), encoding="utf-8")
         return ReportOutcome(self.out, index, figures, run.complete, run.status, summary,
-                             tuple(self.all_run.warnings))
+                             tuple(self.all_run.warnings), self.seconds, dict(self.drawer.seconds))
 
 
 def _changed_inputs(run: Run) -> list[str]:

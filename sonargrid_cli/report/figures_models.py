@@ -1,23 +1,20 @@
 """The sensor-model figures: the paper's Figures 2, 3 and 5, and the proposed model's profiles.
 
 Each function draws one figure to a PNG and returns its path. Lengths are in grid
-cells (the paper's "units"), angles in degrees; red is occupied, blue empty.
+cells (the paper's "units"), angles in degrees; red is occupied, blue empty. Layouts
+are fixed in inches (:func:`~sonargrid_cli.render.figure.place_axes`), not found by a
+layout pass over the text.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-if "MPLBACKEND" not in os.environ:  # headless, unless a backend was chosen (a Jupyter kernel sets one)
-    matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..models import ParameterizedModel, StandardModel  # noqa: E402
-from ..render.maps import MAP_CMAP, save_figure  # noqa: E402
+from ..models import ParameterizedModel, StandardModel
+from ..render.figure import new_figure, place_axes, save_figure
+from ..render.maps import MAP_CMAP
 
 #: Figure 2 and 3: a reading of 5 cells, R = 10 cells (Figure 3's Max_occupied and tolerance).
 FIG2_MODEL = StandardModel(beta=15.0, tolerance=0.5, max_occupied=0.9, max_range=10.0)
@@ -25,7 +22,6 @@ FIG2_READING = 5.0
 #: Figure 5: the proposed model with the Figure 6 parameters and a reading of 7.5 cells.
 FIG5_MODEL = ParameterizedModel(p1=0.02, p2=0.15, p3=1.0, p4=0.98, p5=15.0)
 FIG5_READING = 7.5
-DPI = 110
 
 
 def beam_plane(model, s: float, x_max: float, n: int = 401):
@@ -41,8 +37,10 @@ def beam_plane(model, s: float, x_max: float, n: int = 401):
 
 
 def _beam_2d_3d(model, s: float, x_max: float, title: str, path: Path) -> Path:
-    fig = plt.figure(figsize=(12, 5), dpi=DPI)
+    fig = new_figure(12, 5)
     ax = fig.add_subplot(1, 2, 1)
+    ax3 = fig.add_subplot(1, 2, 2, projection="3d")
+    place_axes(fig, left=0.75, right=0.35, bottom=0.7, top=0.9, wspace=0.7)  # before the colour bar takes its share
     x, y, p = beam_plane(model, s, x_max)
     image = ax.imshow(p, origin="lower", extent=(x.min(), x.max(), y.min(), y.max()), cmap=MAP_CMAP,
                       vmin=0, vmax=1, interpolation="bilinear", aspect="equal")
@@ -53,7 +51,6 @@ def _beam_2d_3d(model, s: float, x_max: float, title: str, path: Path) -> Path:
     ax.set_ylabel("across the axis (cells)")
     ax.set_title("2D: P(s|O) seen from above", fontsize=10)
     fig.colorbar(image, ax=ax, shrink=0.8, pad=0.03, label="P(s|O)")
-    ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     xc, yc, pc = beam_plane(model, s, x_max, n=161)
     ax3.plot_surface(xc, yc, pc, cmap=MAP_CMAP, vmin=0, vmax=1, rstride=1, cstride=1, linewidth=0,
                      antialiased=False)
@@ -64,7 +61,7 @@ def _beam_2d_3d(model, s: float, x_max: float, title: str, path: Path) -> Path:
     ax3.view_init(elev=28, azim=-60)
     ax3.set_title("3D: the same values as heights", fontsize=10)
     fig.suptitle(title, fontsize=11)
-    return save_figure(fig, path)
+    return save_figure(fig, path, tight_layout=False)
 
 
 def figure2(path: Path) -> Path:
@@ -86,7 +83,8 @@ def figure3(path: Path) -> Path:
     m, s = FIG2_MODEL, FIG2_READING
     r = np.linspace(0, m.max_range, 1001)
     p = m.p_occupied(r, 0.0, s)
-    fig, ax = plt.subplots(figsize=(7.5, 4), dpi=DPI)
+    fig = new_figure(7.5, 4)
+    ax = fig.add_subplot()
     ax.axvspan(0, s - m.tolerance, color="tab:blue", alpha=0.08)
     ax.axvspan(s - m.tolerance, s + m.tolerance, color="tab:red", alpha=0.10)
     ax.plot(r, p, color="k", lw=1.8)
@@ -102,13 +100,15 @@ def figure3(path: Path) -> Path:
     ax.set_ylabel("P(s|O)")
     ax.set_title(f"Standard model on the axis: s = {s:g}, Max_occupied = {m.max_occupied:g}, "
                  f"tolerance = ±{m.tolerance:g}", fontsize=10)
-    return save_figure(fig, path)
+    place_axes(fig, left=0.7, right=0.2, bottom=0.6, top=0.4)
+    return save_figure(fig, path, tight_layout=False)
 
 
 def proposed_profiles(path: Path) -> Path:
     """The proposed model along the axis (P1..P4 marked) and across the cone at r = s (P5)."""
     m, s = FIG5_MODEL, FIG5_READING
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.2), dpi=DPI, gridspec_kw={"width_ratios": [1.6, 1]})
+    fig = new_figure(12, 4.2)
+    ax, bx = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.6, 1]})
     r = np.linspace(0, s + 3, 1201)
     p = m.p_occupied(r, 0.0, s)
     ax.axvspan(0, s - m.p3, color="tab:blue", alpha=0.08)
@@ -150,4 +150,5 @@ def proposed_profiles(path: Path) -> Path:
     bx.legend(fontsize=8, loc="upper right")
     fig.suptitle(f"Proposed model's parameters: P1 = {m.p1:g}, P2 = {m.p2:g}, P3 = {m.p3:g}, P4 = {m.p4:g}, "
                  f"P5 = {m.p5:g}", fontsize=11)
-    return save_figure(fig, path)
+    place_axes(fig, left=0.7, right=0.2, bottom=0.6, top=0.75, wspace=1.3)  # the gap holds "0.5 + P2"
+    return save_figure(fig, path, tight_layout=False)

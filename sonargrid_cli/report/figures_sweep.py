@@ -3,24 +3,22 @@
 
 Each function draws one PNG and returns its path; maps use
 :func:`sonargrid_cli.render.maps.draw_map` (red occupied, blue empty, axes in metres).
+Layouts are fixed in inches (:func:`~sonargrid_cli.render.figure.place_axes`): one pass
+over each figure's text, where ``tight_layout`` took two and ``bbox_inches="tight"`` three.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-if "MPLBACKEND" not in os.environ:  # headless, unless a backend was chosen (a Jupyter kernel sets one)
-    matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from ..render.figure import new_figure, place_axes, save_figure
+from ..render.maps import draw_map
 
-from ..render.maps import MAP_CMAP, draw_map, save_figure  # noqa: E402
-
-DPI = 110
+#: A line of a panel title at 8.5-9 points, in inches.
+TITLE_LINE = 0.15
 
 
 def maps_figure(panels: list[tuple[str, np.ndarray]], grid, path: Path, ncols: int = 3,
@@ -31,10 +29,9 @@ def maps_figure(panels: list[tuple[str, np.ndarray]], grid, path: Path, ncols: i
     nrows = math.ceil(n / ncols)
     aspect = grid.ny / grid.nx
     lines = max(name.count("\n") + 1 for name, _ in panels)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_inches * ncols + 1.2,
-                                                    (panel_inches * 0.82 * aspect + 0.7 + 0.2 * lines) * nrows
-                                                    + (0.5 if title else 0.2)),
-                             dpi=DPI, squeeze=False)
+    fig = new_figure(panel_inches * ncols + 1.2,
+                     (panel_inches * 0.82 * aspect + 0.7 + 0.2 * lines) * nrows + (0.5 if title else 0.2))
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     image = None
     for ax, (name, post) in zip(axes.flat, panels):
         image = draw_map(ax, post, grid, None, colorbar=False)
@@ -43,22 +40,14 @@ def maps_figure(panels: list[tuple[str, np.ndarray]], grid, path: Path, ncols: i
         ax.axis("off")
     if title:
         fig.suptitle(title, fontsize=11)
-    width = fig.get_figwidth()  # keep 1.2 inches on the right for the colour bar and its label
-    fig.tight_layout(rect=(0, 0, 1 - 1.2 / width, 1))
+    heading = TITLE_LINE * lines + 0.15  # each panel's title above it
+    # 1.2 inches on the right for the colour bar and its label
+    place_axes(fig, left=0.7, right=1.35, bottom=0.55, top=heading + (0.35 if title else 0.05),
+               wspace=0.75, hspace=0.55 + heading)
+    width = fig.get_figwidth()
     cax = fig.add_axes((1 - 1.05 / width, 0.15, 0.18 / width, 0.7))
     fig.colorbar(image, cax=cax, label="P(occupied)")
-    return save_figure(fig, path, tight_layout=False, bbox_inches="tight", pad_inches=0.15)
-
-
-def truth_figure(truth: np.ndarray, grid, path: Path) -> Path:
-    """The true map on the sweep's grid (occupied cells red)."""
-    fig, ax = plt.subplots(figsize=(5.2, 5.2 * grid.ny / grid.nx + 0.5), dpi=DPI)
-    ax.imshow(np.where(truth > 0, 1.0, 0.0), origin="lower", extent=grid.extent, cmap=MAP_CMAP, vmin=0, vmax=1,
-              interpolation="nearest")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title("True map: red occupied, blue free", fontsize=9)
-    return save_figure(fig, path)
+    return save_figure(fig, path, tight_layout=False)
 
 
 def histogram_figure(tables: dict, path: Path) -> Path:
@@ -69,7 +58,8 @@ def histogram_figure(tables: dict, path: Path) -> Path:
     counts = np.array([r["count"] for r in rows])
     if not np.any(widths > 0):  # every value equal
         widths = np.full_like(lefts, max(abs(lefts[0]) * 0.01, 1e-6))
-    fig, ax = plt.subplots(figsize=(8, 4.2), dpi=DPI)
+    fig = new_figure(8, 4.2)
+    ax = fig.add_subplot()
     colours = ["tab:red"] + ["tab:blue"] * (len(rows) - 1)
     ax.bar(lefts, counts, width=widths, align="edge", color=colours, edgecolor="white", alpha=0.85)
     for left, w, c in zip(lefts, widths, counts):
@@ -81,7 +71,8 @@ def histogram_figure(tables: dict, path: Path) -> Path:
     ax.set_title(f"{tables['n_values']} maps in {tables['bins']} bins; lowest bin (red) "
                  f"[{low['from']:.5g}, {low['to']:.5g}) holds {low['count']} sets", fontsize=10)
     ax.set_ylim(0, max(counts.max() * 1.15, 1))
-    return save_figure(fig, path)
+    place_axes(fig, left=0.75, right=0.2, bottom=0.6, top=0.4)
+    return save_figure(fig, path, tight_layout=False)
 
 
 def tendencies_figure(frame, rows: list[dict], lowest_top: float, path: Path, column: str = "vsdns") -> Path:
@@ -89,7 +80,8 @@ def tendencies_figure(frame, rows: list[dict], lowest_top: float, path: Path, co
     n = max(len(rows), 1)
     ncols = min(n, 3)
     nrows = math.ceil(n / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.4 * ncols, 3.4 * nrows), dpi=DPI, squeeze=False)
+    fig = new_figure(4.4 * ncols, 3.4 * nrows)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     rng = np.random.default_rng(0)
     for ax, row in zip(axes.flat, rows):
         x = frame[row["parameter"]].to_numpy(dtype=float)
@@ -114,7 +106,9 @@ def tendencies_figure(frame, rows: list[dict], lowest_top: float, path: Path, co
     for ax in list(axes.flat)[len(rows):]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="best")
-    return save_figure(fig, path)
+    place_axes(fig, left=0.75, right=0.2, bottom=0.55, top=2 * TITLE_LINE + 0.15, wspace=0.8,
+               hspace=0.55 + 2 * TITLE_LINE + 0.15)
+    return save_figure(fig, path, tight_layout=False)
 
 
 def scatter_figure(frame, measures: list[dict], best_point: int, path: Path) -> Path:
@@ -122,7 +116,8 @@ def scatter_figure(frame, measures: list[dict], best_point: int, path: Path) -> 
     n = len(measures)
     ncols = min(n, 3)
     nrows = math.ceil(n / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(4.8 * ncols, 4.0 * nrows), dpi=DPI, squeeze=False)
+    fig = new_figure(4.8 * ncols, 4.0 * nrows)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     y = frame["map_score"].to_numpy(dtype=float)
     points = frame["point"].to_numpy()
     best = np.flatnonzero(points == best_point)
@@ -150,23 +145,26 @@ def scatter_figure(frame, measures: list[dict], best_point: int, path: Path) -> 
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="best")
     spare = list(axes.flat)[n:]
+    heading = 3 * TITLE_LINE + 0.15
+    # without an empty panel for the colour bar, 1.1 inches on the right hold it
+    right = 1.3 if dots is not None and not spare else 0.2
+    place_axes(fig, left=0.8, right=right, bottom=0.55, top=heading, wspace=0.85, hspace=0.55 + heading)
     if dots is not None and spare:  # the colour bar in the first empty panel
-        fig.tight_layout()
         box = spare[0].get_position()
         cax = fig.add_axes((box.x0 + 0.1 * box.width, box.y0 + 0.1 * box.height, 0.07 * box.width, 0.8 * box.height))
         fig.colorbar(dots, cax=cax, label="known cells (not 0.5) of the map")
     elif dots is not None:
         width = fig.get_figwidth()
-        fig.tight_layout(rect=(0, 0, 1 - 1.1 / width, 1))
         cax = fig.add_axes((1 - 0.95 / width, 0.15, 0.16 / width, 0.7))
         fig.colorbar(dots, cax=cax, label="known cells (not 0.5) of the map")
-    return save_figure(fig, path, tight_layout=dots is None)  # laid out above when a colour bar was added
+    return save_figure(fig, path, tight_layout=False)
 
 
 def within_groups_figure(measures: list[dict], label: str, path: Path,
                          levels: tuple[float, ...] = (0.2, 0.5)) -> Path:
     """Each measure's oriented Spearman with the true score within each group of the cone-width parameter."""
-    fig, ax = plt.subplots(figsize=(8, 4.4), dpi=DPI)
+    fig = new_figure(8, 4.4)
+    ax = fig.add_subplot()
     for m in measures:
         w = m.get("within_group") or {}
         groups = [g for g in w.get("groups", []) if g["spearman_oriented"] is not None]
@@ -182,4 +180,5 @@ def within_groups_figure(measures: list[dict], label: str, path: Path,
     ax.set_ylabel("oriented Spearman with the true map score\nwithin the group (+1 perfect)")
     ax.set_title(f"Ranking the maps with {label} held fixed", fontsize=10)
     ax.legend(fontsize=7, loc="lower left")
-    return save_figure(fig, path)
+    place_axes(fig, left=0.95, right=0.2, bottom=0.55, top=0.4)
+    return save_figure(fig, path, tight_layout=False)

@@ -116,8 +116,9 @@ def verdict(entries: list[dict]) -> str:
             "docs/peers/) names the ties.").strip()
 
 
-def peers_section(run, source, figure_path) -> Section | None:
-    """The comparison section, or None when the results hold fewer than two model/fusion combinations."""
+def peers_section(run, source, figure_path, draw) -> Section | None:
+    """The comparison section, or None when the results hold fewer than two model/fusion combinations;
+    ``draw`` draws its figure (``drawing.Drawer.draw``) to ``figure_path(name)``."""
     if len(combinations(run.results)) < 2 or "map_score" not in run.results:
         return None
     entries = compare(run.results)
@@ -143,12 +144,9 @@ def peers_section(run, source, figure_path) -> Section | None:
     s.add(Text(verdict(entries), "verdict"))
     panels = [(f"{e['model']} / {e['fusion']}: {e['best_score']:.0f}",
                source.for_params(e["best_params"], e["model"], e["fusion"])) for e in entries]
-    s.add(Figure(_figure(panels, source.grid(), figure_path("peers_best_maps")),
-                 "The best map of each model under each rule (observable map score in the title)."))
-    return s
-
-
-def _figure(panels, grid, path):
     from .figures_sweep import maps_figure
 
-    return maps_figure(panels, grid, path, ncols=4, panel_inches=3.0)
+    s.add(Figure(draw(maps_figure, panels, source.grid(), path=figure_path("peers_best_maps"), ncols=4,
+                      panel_inches=3.0),
+                 "The best map of each model under each rule (observable map score in the title)."))
+    return s

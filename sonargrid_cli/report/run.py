@@ -279,8 +279,8 @@ def open_run(run_dir: str | Path) -> Run:
 class MapSource:
     """Posterior maps of a run: from ``maps.npy`` when kept, else rebuilt from the logs.
 
-    Rebuilding prepares the sweep's inputs once (logs, grid, geometry tables), on
-    first need, and builds each map as the sweep did: the row's model under the row's
+    Rebuilding reads the sweep's logs and builds log a's geometry table once, on first
+    need (the sweep's other tables, its truth and its measures' inputs serve no map), and builds each map as the sweep did: the row's model under the row's
     fusion rule (``fusion.rules``; a run from before the ``model``/``fusion`` columns is
     its config's model under Bayes). Maps are cached by (model, rule label, parameters).
     """
@@ -296,7 +296,8 @@ class MapSource:
                 self._stack = load_npy(path, mmap=True)
             except InputError as exc:
                 run.notes.append(f"maps.npy is unreadable ({exc.reason}); maps were rebuilt from the logs")
-        self._inputs = None
+        self._frame = None
+        self._table = None
         self._config = None
         self._cache: dict[tuple, np.ndarray] = {}
         self.rebuilt = 0
@@ -308,16 +309,22 @@ class MapSource:
             self._config = load_config(self.run.dir / "config.yaml")
         return self._config
 
-    def inputs(self):
-        """The sweep's prepared inputs (logs, grid, tables, truth), built on first call."""
-        if self._inputs is None:
-            from ..sweep.prepare import prepare
+    def frame(self):
+        """The sweep's logs, grid and table extent (``sweep.prepare.sweep_frame``), read on first call."""
+        if self._frame is None:
+            from ..sweep.prepare import sweep_frame
 
-            self._inputs = prepare(self.config())
-        return self._inputs
+            self._frame = sweep_frame(self.config())
+        return self._frame
+
+    def table(self):
+        """Log a's geometry table as the sweep built it, on first call: every map is rebuilt from it."""
+        if self._table is None:
+            self._table = self.frame().table("a", self.config().max_range_policy)
+        return self._table
 
     def grid(self) -> Grid:
-        return self.run.grid if self.run.grid is not None else self.inputs().grid
+        return self.run.grid if self.run.grid is not None else self.frame().grid
 
     def default_combination(self) -> tuple[str, str]:
         """The (model, rule label) of the report's paper sections: the results' first pair, or
@@ -359,7 +366,7 @@ class MapSource:
             from ..models import make_model
 
             rule, options = rules.parse_label(fusion)
-            built = rule.build(self.inputs().tables["a"], make_model(model, **params), moments=False, **options)
+            built = rule.build(self.table(), make_model(model, **params), moments=False, **options)
             self._cache[key] = built.posterior()
             self.rebuilt += 1
         return self._cache[key]
@@ -431,7 +438,7 @@ class RunResults:
         batches = [(fusion, group[i:i + size]) for (fusion, _, _), group in groups.items()
                    for i in range(0, len(group), size)]
         if batches:
-            table = self.source.inputs().tables["a"]
+            table = self.source.table()
 
             def build(batch):  # the kernels release the GIL: one thread per core
                 fusion, part = batch

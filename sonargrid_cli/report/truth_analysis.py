@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from ..metrics import regret, spearman
+from ..metrics import average_ranks, regret, spearman
 from ..models import MODELS
 from .run import PARAMETER_LABELS, Run
 from .tables import point_params
@@ -78,13 +78,11 @@ def partial_spearman(x, y, z) -> float:
     with an intercept, on the ranks of ``z``; the result is the Pearson correlation of
     the two residuals. NaN when fewer than three triples remain or a residual is zero.
     """
-    from scipy import stats
-
     x, y, z = (np.asarray(v, dtype=float) for v in (x, y, z))
     keep = np.isfinite(x) & np.isfinite(y) & np.isfinite(z)
     if keep.sum() < 3:
         return float("nan")
-    rx, ry, rz = (stats.rankdata(v[keep]) for v in (x, y, z))
+    rx, ry, rz = (average_ranks(v[keep]) for v in (x, y, z))
     dz = rz - rz.mean()
     szz = float(dz @ dz)
 

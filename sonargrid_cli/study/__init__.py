@@ -8,6 +8,15 @@ picks (``peers.case_rows``) and across cases their paired comparison (``peers.ac
 """
 
 from .config import StudyCase, StudyConfig, load_study
-from .runner import run_study
 
 __all__ = ["StudyCase", "StudyConfig", "load_study", "run_study"]
+
+
+def __getattr__(name: str):
+    """``run_study`` on first use: the runner imports the simulator (and scipy), which the report's
+    use of ``study.peers`` and ``study.verdict`` does not need."""
+    if name == "run_study":
+        from .runner import run_study
+
+        return run_study
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

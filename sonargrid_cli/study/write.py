@@ -65,13 +65,12 @@ def verdict_markdown(table: pd.DataFrame, rows: pd.DataFrame, top: float = TOP_F
 
 def pick_figure(table: pd.DataFrame, rows: pd.DataFrame, path: Path, top: float = TOP_FRACTION) -> Path:
     """Each measure's pick, as its true-rank fraction, in every case (log scale; lower is better)."""
-    import matplotlib.pyplot as plt
-
-    from ..render.maps import save_figure
+    from ..render.figure import new_figure, save_figure
 
     order = list(table.sort_values("pick_top_median")["measure"])
     labels = dict(zip(table["measure"], table["label"]))
-    fig, ax = plt.subplots(figsize=(8, 0.45 * len(order) + 1.5), dpi=110)
+    fig = new_figure(8, 0.45 * len(order) + 1.5)
+    ax = fig.add_subplot()
     worlds = sorted({c.split("/")[0] for c in rows["case"]})
     markers = "osD^v<>ph*"
     for w_i, world in enumerate(worlds):
@@ -250,17 +249,15 @@ def peers_figure(table: pd.DataFrame, path: Path) -> Path:
     (circle) and the recommended measure's pick (diamond); filled where the row is the leader or tied
     with it. (The paper's measures are left out: VSDNS exists under Bayes only, so its ranks are
     among fewer combinations and would not compare.)"""
-    import matplotlib.pyplot as plt
-
-    from ..render.maps import save_figure
+    from ..render.figure import new_figure, save_figure
 
     truths = list(dict.fromkeys(table["truth"]))
     selectors = list(dict.fromkeys(table.loc[table["selector_kind"].isin(["best", "recommended"]), "selector"]))
     combos = list(dict.fromkeys(table["combination"]))
     ncols = min(4, len(truths))
     nrows = math.ceil(len(truths) / ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(3.2 * ncols, 0.28 * len(combos) * nrows + 1.2 * nrows),
-                             dpi=110, squeeze=False, sharey=True)
+    fig = new_figure(3.2 * ncols, 0.28 * len(combos) * nrows + 1.2 * nrows)
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharey=True)
     markers = "oD^vsP*X"
     for ax, truth in zip(axes.flat, truths):
         g = table[table["truth"] == truth]

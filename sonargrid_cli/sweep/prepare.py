@@ -105,15 +105,38 @@ def complete_points(config: SweepConfig, logs: dict[str, SonarLog], grid: Grid) 
     return points, max_range_cells
 
 
-def prepare(config: SweepConfig, table_dir: Path | None = None) -> SweepInputs:
-    """Load, fit and build; with ``table_dir`` the tables are saved there for workers to memory-map."""
+@dataclass(frozen=True)
+class SweepFrame:
+    """What every table of a sweep is built on: the logs, the grid, the points and the widest extent."""
+
+    logs: dict[str, SonarLog]
+    grid: Grid
+    points: pd.DataFrame
+    max_range_cells: float
+    cone: float
+    region1: float
+
+    def table(self, key: str, policy: str) -> GeometryTable:
+        """The geometry table of log ``key`` under the max-range ``policy``."""
+        return build_table(sensor_readings(self.logs[key]), self.grid, self.cone, self.region1, policy)
+
+
+def sweep_frame(config: SweepConfig) -> SweepFrame:
+    """The logs, grid, points and table extent of a sweep, no table built yet (a report
+    rebuilding maps needs log a's table alone)."""
     logs = load_logs(config)
     grid = sweep_grid(config, logs)
     points, max_range_cells = complete_points(config, logs, grid)
-    cone, region1 = table_extent(config, points)
+    return SweepFrame(logs, grid, points, max_range_cells, *table_extent(config, points))
+
+
+def prepare(config: SweepConfig, table_dir: Path | None = None) -> SweepInputs:
+    """Load, fit and build; with ``table_dir`` the tables are saved there for workers to memory-map."""
+    frame = sweep_frame(config)
+    logs, grid, points, max_range_cells, cone = frame.logs, frame.grid, frame.points, frame.max_range_cells, frame.cone
 
     def table_for(key: str) -> GeometryTable:
-        table = build_table(sensor_readings(logs[key]), grid, cone, region1, config.max_range_policy)
+        table = frame.table(key, config.max_range_policy)
         if table_dir is not None:
             table.save(Path(table_dir) / key)
         return table

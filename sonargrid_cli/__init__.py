@@ -15,4 +15,4 @@ _early_sigterm.install()  # before numba's import: a SIGTERM in it is noted, not
 
 from . import compiled_cache as _compiled_cache  # noqa: E402
 
-_compiled_cache.configure()  # before any compiled function is defined
+_compiled_cache.configure_when_imported()  # as numba is imported: before any compiled function is defined

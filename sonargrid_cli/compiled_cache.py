@@ -6,6 +6,8 @@ directory on every compiled source makes any edit or upgrade recompile. The comp
 sources are found by scanning the package for modules that import numba, so a new
 model or fusion rule is covered without being listed here. A user's own
 ``NUMBA_CACHE_DIR`` is respected; an uncompiled run (``NUMBA_DISABLE_JIT=1``) leaves it alone.
+The package sets this up as numba is first imported (:func:`configure_when_imported`), not
+when the package itself is.
 
 It also lets LLVM use 512-bit vectors on a CPU with AVX-512 (:func:`vector_features`), and
 never lets numba compile for features the CPU lacks (:func:`unsupported_features`).
@@ -14,8 +16,11 @@ never lets numba compile for features the CPU lacks (:func:`unsupported_features
 from __future__ import annotations
 
 import hashlib
+import importlib.abc
+import importlib.util
 import os
 import re
+import sys
 from pathlib import Path
 
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -72,6 +77,39 @@ def unsupported_features(requested: str, host_features: str) -> tuple[str, ...]:
     """
     lacking = {f[1:] for f in host_features.split(",") if f.startswith("-")}
     return tuple(f for f in requested.split(",") if f.startswith("+") and f[1:] in lacking)
+
+
+class _ConfigureAfterNumba(importlib.abc.MetaPathFinder, importlib.abc.Loader):
+    """Finds numba as the import system would, and runs :func:`configure` once numba's own
+    ``__init__`` has run, before any module that imported it defines a compiled function."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name != "numba":
+            return None
+        sys.meta_path.remove(self)  # once; and the search below must not find this finder again
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.loader is None:
+            return spec
+        self._loader, spec.loader = spec.loader, self
+        return spec
+
+    def create_module(self, spec):
+        return self._loader.create_module(spec)
+
+    def exec_module(self, module) -> None:
+        module.__loader__ = module.__spec__.loader = self._loader  # numba sees its own loader
+        self._loader.exec_module(module)
+        configure()
+
+
+def configure_when_imported() -> None:
+    """Run :func:`configure` right after numba's import (now, when it is imported already), so
+    that importing the package does not import numba (half a second or more): ``sonargrid --help``
+    and the other commands that compile nothing never pay for it."""
+    if "numba" in sys.modules:
+        configure()
+    elif not any(isinstance(f, _ConfigureAfterNumba) for f in sys.meta_path):
+        sys.meta_path.insert(0, _ConfigureAfterNumba())
 
 
 def configure() -> None:

@@ -2,6 +2,8 @@
 
 import os
 import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -161,3 +163,18 @@ def test_warm_marks_are_per_name_in_the_cache_directory(tmp_path, monkeypatch):
     monkeypatch.setattr(numba.config, "CACHE_DIR", "")  # no cache directory: never warm, nothing written
     compiled_cache.mark_warm(["measures"])
     assert not compiled_cache.is_warm(["measures"])
+
+
+def test_the_package_imports_numba_only_when_used_and_configures_it_then(tmp_path):
+    """``import sonargrid_cli`` leaves numba out (``sonargrid --help`` need not load it); the first
+    import of numba, by whoever, points its cache at the package's directory."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR", "NUMBA_DISABLE_JIT")}
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    code = ("import sys, sonargrid_cli\n"
+            "from sonargrid_cli import compiled_cache\n"
+            "assert 'numba' not in sys.modules, 'numba imported with the package'\n"
+            "import numba\n"
+            "print(numba.config.CACHE_DIR == str(compiled_cache.cache_dir()), numba.__loader__.__class__.__name__)\n")
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "SourceFileLoader"]

@@ -12,6 +12,7 @@ from scipy import stats
 from sonargrid_cli.errors import ParameterError
 from sonargrid_cli.metrics import (
     MetricInputError,
+    average_ranks,
     histogram_choice,
     lexicographic_choice,
     mean_choice,
@@ -91,6 +92,17 @@ def test_minimum_and_mean_choice():
         minimum_choice([np.nan, np.nan])
     with pytest.raises(MetricInputError, match="no finite"):
         mean_choice([])
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.integers(-3, 3) | st.floats(-1e3, 1e3), max_size=40))
+def test_average_ranks_are_scipys_exactly(values):
+    """Ties share their average rank, as scipy's rankdata (which the report no longer imports) gives it."""
+    np.testing.assert_array_equal(average_ranks(values), stats.rankdata(np.asarray(values, dtype=float)))
+
+
+def test_average_ranks_hand_computed():
+    np.testing.assert_array_equal(average_ranks([3.0, 1.0, 3.0, 2.0, 3.0]), [4.0, 1.0, 4.0, 2.0, 4.0])
 
 
 def test_spearman_hand_computed():

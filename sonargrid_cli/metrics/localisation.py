@@ -80,7 +80,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
-from scipy.ndimage import distance_transform_edt
 
 from ..errors import ParameterError
 from ..geometry.grid import Grid
@@ -337,6 +336,8 @@ def likelihood_fields(maps: np.ndarray, resolution_mm: float, options: Localisat
     ``log(z_hit N(d; 0, sigma_hit) + z_rand / max_range_mm)``, d the distance in mm from the cell
     centre to the nearest occupied (above-threshold) cell centre, infinite without one and off the grid.
     """
+    from scipy.ndimage import distance_transform_edt  # here: the sweep's config needs only the options
+
     floor = options.z_rand / max_range_mm
     norm = options.z_hit / (math.sqrt(2.0 * math.pi) * options.sigma_hit_mm)
     k_maps, ny, nx = maps.shape

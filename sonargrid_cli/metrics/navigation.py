@@ -60,7 +60,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.ndimage import binary_dilation, label
 
 from ..errors import ParameterError
 from ._validate import MetricInputError, as_float_array, as_truth, check_int, check_threshold
@@ -141,6 +140,8 @@ def footprint_offsets(robot_radius_mm: float, resolution_m: float) -> np.ndarray
 
 def inflate(obstacles: np.ndarray, stencil: np.ndarray) -> np.ndarray:
     """The cells blocked by ``obstacles`` ((H, W) or (K, H, W) bool) for the robot of ``stencil``."""
+    from scipy.ndimage import binary_dilation  # here: the sweep's config needs only the options
+
     if obstacles.ndim == 3:
         stencil = stencil[None]
     return binary_dilation(obstacles, structure=stencil)
@@ -295,6 +296,8 @@ def draw_pairs(truth_free: np.ndarray, resolution_m: float, options: NavigationO
     MetricInputError
         When the truth's free space holds no such pair.
     """
+    from scipy.ndimage import label
+
     rng = np.random.default_rng(options.seed)
     ny, nx = truth_free.shape
     components, _ = label(truth_free, structure=np.ones((3, 3), dtype=bool))

@@ -157,7 +157,7 @@ class _Builder:
         s = Section("models", "1. The sensor models")
         s.add(Text("Lengths are in grid cells (the paper's units), angles in degrees; red is occupied "
                    "(P(s|O) > 0.5), blue empty, white unknown (0.5)."))
-        s.add(Figure(self.draw(figures_models.figure2, name="fig2_standard_model"),
+        s.add(Figure(self.draw(figures_models.figure2, figures_models.figure2_views(), name="fig2_standard_model"),
                      "Figure 2: Murphy's standard model (eqs. 1-4) for one reading, as a 2D image (left) and a 3D "
                      "surface (right). Note the red cells at the outer corners of the empty Region 2 and the blue "
                      "cells at the corners of Region 1: the discrepancies the paper criticises."))
@@ -165,7 +165,7 @@ class _Builder:
                      "Figure 3: the standard model along its acoustic axis (alpha = 0) for s = 5, Max_occupied = "
                      "0.9, tolerance ±0.5. Region 1 is highest at its near edge, not at the echo, and Region 2 "
                      "starts at exactly 0, so a cell seen empty once can never be updated again."))
-        s.add(Figure(self.draw(figures_models.figure5, name="fig5_proposed_model"),
+        s.add(Figure(self.draw(figures_models.figure5, figures_models.figure5_views(), name="fig5_proposed_model"),
                      "Figure 5: the proposed parameterised model at s = 7.5 cells with the Figure 6 parameters, "
                      "2D (left) and 3D (right): the peak is at the echo, Region 2 stays below 0.5 and Region 1 "
                      "above it everywhere in the cone."))

@@ -8,6 +8,7 @@ layout pass over the text.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,12 +37,27 @@ def beam_plane(model, s: float, x_max: float, n: int = 401):
     return x, y, model.p_occupied(r, np.clip(alpha, 0, 180), s)
 
 
-def _beam_2d_3d(model, s: float, x_max: float, title: str, path: Path) -> Path:
+@dataclass(frozen=True)
+class BeamViews:
+    """One reading's P(s|O) over the plane (:func:`beam_plane`): fine for the 2D image, coarse for
+    the 3D surface. Computed apart from the drawing, so that a drawing process needs no compiled
+    model (numba's first use costs about half a second in each process)."""
+
+    s: float
+    fine: tuple[np.ndarray, np.ndarray, np.ndarray]
+    coarse: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def beam_views(model, s: float, x_max: float) -> BeamViews:
+    return BeamViews(s, beam_plane(model, s, x_max), beam_plane(model, s, x_max, n=161))
+
+
+def _beam_2d_3d(views: BeamViews, title: str, path: Path) -> Path:
     fig = new_figure(12, 5)
     ax = fig.add_subplot(1, 2, 1)
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     place_axes(fig, left=0.75, right=0.35, bottom=0.7, top=0.9, wspace=0.7)  # before the colour bar takes its share
-    x, y, p = beam_plane(model, s, x_max)
+    s, (x, y, p) = views.s, views.fine
     image = ax.imshow(p, origin="lower", extent=(x.min(), x.max(), y.min(), y.max()), cmap=MAP_CMAP,
                       vmin=0, vmax=1, interpolation="bilinear", aspect="equal")
     ax.plot([0], [0], marker=">", color="k", markersize=8)
@@ -51,8 +67,7 @@ def _beam_2d_3d(model, s: float, x_max: float, title: str, path: Path) -> Path:
     ax.set_ylabel("across the axis (cells)")
     ax.set_title("2D: P(s|O) seen from above", fontsize=10)
     fig.colorbar(image, ax=ax, shrink=0.8, pad=0.03, label="P(s|O)")
-    xc, yc, pc = beam_plane(model, s, x_max, n=161)
-    ax3.plot_surface(xc, yc, pc, cmap=MAP_CMAP, vmin=0, vmax=1, rstride=1, cstride=1, linewidth=0,
+    ax3.plot_surface(*views.coarse, cmap=MAP_CMAP, vmin=0, vmax=1, rstride=1, cstride=1, linewidth=0,
                      antialiased=False)
     ax3.set_zlim(0, 1)
     ax3.set_xlabel("axis (cells)", fontsize=8)
@@ -64,17 +79,25 @@ def _beam_2d_3d(model, s: float, x_max: float, title: str, path: Path) -> Path:
     return save_figure(fig, path, tight_layout=False)
 
 
-def figure2(path: Path) -> Path:
+def figure2_views() -> BeamViews:
+    return beam_views(FIG2_MODEL, FIG2_READING, FIG2_READING + 2.5)
+
+
+def figure2(views: BeamViews, path: Path) -> Path:
+    """Figure 2 from :func:`figure2_views`."""
     m = FIG2_MODEL
-    return _beam_2d_3d(m, FIG2_READING, FIG2_READING + 2.5,
-                       f"Standard model (eqs. 1-4): beta = {m.beta:g} deg, tolerance = {m.tolerance:g}, "
+    return _beam_2d_3d(views, f"Standard model (eqs. 1-4): beta = {m.beta:g} deg, tolerance = {m.tolerance:g}, "
                        f"Max_occupied = {m.max_occupied:g}, R = {m.max_range:g}, s = {FIG2_READING:g} cells", path)
 
 
-def figure5(path: Path) -> Path:
+def figure5_views() -> BeamViews:
+    return beam_views(FIG5_MODEL, FIG5_READING, FIG5_READING + 3.0)
+
+
+def figure5(views: BeamViews, path: Path) -> Path:
+    """Figure 5 from :func:`figure5_views`."""
     m = FIG5_MODEL
-    return _beam_2d_3d(m, FIG5_READING, FIG5_READING + 3.0,
-                       f"Proposed model: P1 = {m.p1:g}, P2 = {m.p2:g}, P3 = {m.p3:g}, P4 = {m.p4:g}, "
+    return _beam_2d_3d(views, f"Proposed model: P1 = {m.p1:g}, P2 = {m.p2:g}, P3 = {m.p3:g}, P4 = {m.p4:g}, "
                        f"P5 = {m.p5:g} deg, s = {FIG5_READING:g} cells", path)
 
 

@@ -93,11 +93,22 @@ def model_for_log(name: str, params: dict, log: SonarLog, resolution: float):
         raise
 
 
+def map_extent(model, fusion: str = "bayes") -> tuple[float, float]:
+    """The cone and Region-1 half-width the table of a map of ``model`` under ``fusion`` covers."""
+    rule = rules.get(fusion)
+    return max(model.cone_deg, rule.extent[0]), max(model.region1_halfwidth, rule.extent[1])
+
+
 def map_log(log: SonarLog, model, grid: Grid, max_range_policy: str = "drop", fusion: str = "bayes",
             **options) -> MapRun:
     """Build one map of a log under one model and one fusion rule (with its options)."""
-    rule = rules.get(fusion)
-    cone = max(model.cone_deg, rule.extent[0])
-    region1 = max(model.region1_halfwidth, rule.extent[1])
-    table = build_table(sensor_readings(log), grid, cone, region1, max_range_policy)
-    return MapRun(model, table, rule.build(table, model, **options))
+    table = build_table(sensor_readings(log), grid, *map_extent(model, fusion), max_range_policy)
+    return MapRun(model, table, rules.get(fusion).build(table, model, **options))
+
+
+def remap(run: MapRun, model, fusion: str = "bayes", **options) -> MapRun:
+    """The map :func:`map_log` builds of ``run``'s log under another model of the same
+    :func:`map_extent`, from ``run``'s table (the same table: not built twice)."""
+    if map_extent(model, fusion) != map_extent(run.model):
+        raise ValueError(f"{model} needs a table of extent {map_extent(model, fusion)}, not {map_extent(run.model)}")
+    return MapRun(model, run.table, rules.get(fusion).build(run.table, model, **options))

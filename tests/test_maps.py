@@ -284,3 +284,24 @@ def test_map_switches_any_rules_option_and_refuses_one_it_lacks(tmp_path):
     assert not np.array_equal(out["clear"], out["plain"])
     bad = CliRunner().invoke(main, ["map", str(log), "--option", "gro"])  # bayes has none
     one_line_error(bad, "fusion 'bayes' has no option 'gro' (it has none)", code=2)
+
+
+def test_a_model_of_the_same_extent_is_mapped_from_the_same_table(tmp_path):
+    """Figure 6's two models share an extent (beta = P5, tolerance = P3): ``remap`` walks the first
+    map's table and gives the map ``map_log`` builds with a table of its own; another extent is refused."""
+    from sonargrid_cli.logs import read_log
+    from sonargrid_cli.mapping import grid_for_log, map_log, remap
+
+    from .synthetic import room_log
+
+    room_log(tmp_path / "a.sonarlog")
+    log = read_log(tmp_path / "a.sonarlog")
+    grid = grid_for_log(log, 0.1)
+    standard = StandardModel(beta=15.0, tolerance=1.0, max_occupied=0.98, max_range=50.0)
+    proposed = ParameterizedModel(p1=0.02, p2=0.15, p3=1.0, p4=0.98, p5=15.0)
+    first = map_log(log, standard, grid)
+    shared = remap(first, proposed)
+    assert shared.table is first.table
+    np.testing.assert_array_equal(shared.posterior, map_log(log, proposed, grid).posterior)
+    with pytest.raises(ValueError, match="extent"):
+        remap(first, ParameterizedModel(p1=0.02, p2=0.15, p3=1.0, p4=0.98, p5=25.0))

@@ -179,15 +179,17 @@ class _Builder:
     def compare_section(self) -> Section:
         s = Section("compare", "2. Standard against proposed (Figure 6)")
         try:
-            from ..mapping import map_log, model_for_log
+            from ..mapping import map_extent, map_log, model_for_log, remap
 
             cfg = self.source.config()
             grid = self.source.grid()
             log = self.source.frame().logs["a"]
             std_model = model_for_log("standard", FIG6_STANDARD, log, grid.resolution)
             prop_model = model_for_log("proposed", FIG6_PROPOSED, log, grid.resolution)
-            std = map_log(log, std_model, grid, cfg.max_range_policy).posterior
-            prop = map_log(log, prop_model, grid, cfg.max_range_policy).posterior
+            std_run = map_log(log, std_model, grid, cfg.max_range_policy)
+            prop = (remap(std_run, prop_model) if map_extent(prop_model) == map_extent(std_model)  # beta = P5,
+                    else map_log(log, prop_model, grid, cfg.max_range_policy)).posterior  # tolerance = P3: one table
+            std = std_run.posterior
         except SonargridError as exc:
             s.add(Text(f"Figure 6 could not be built from the logs: {exc}", "warning"))
             return s

@@ -1,0 +1,117 @@
+"""Benchmark ``sonargrid report`` on the paper sweep; prints its figures.
+
+    python benchmarks/bench_report.py [--run DIR] [--runs 5]
+
+Without ``--run`` it first makes the paper run (``sonargrid sweep configs/paper.yaml``,
+a minute or more) in a temporary directory. Figures, each the median (and range) of
+``--runs`` runs: the report as a whole process, from the command to its exit, wall and CPU
+seconds (user + system of the process and of the drawing workers it waited for); then,
+from as many runs of a driver that times itself, the imports and each phase of the build
+in the report's process, and each figure's seconds where it was drawn (a worker process);
+and ``sonargrid --help`` and ``sonargrid report --help``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from machine import print_machine  # benchmarks/machine.py
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: Run in a new interpreter: times its imports, builds the report, prints the outcome's seconds.
+DRIVER = """
+import json, sys, time
+wall, cpu = time.perf_counter(), time.process_time()
+from sonargrid_cli.report import build
+imports = (time.perf_counter() - wall, time.process_time() - cpu)
+wall, cpu = time.perf_counter(), time.process_time()
+outcome = build.build_report(sys.argv[1], sys.argv[2], force=True)
+total = (time.perf_counter() - wall, time.process_time() - cpu)
+print(json.dumps({"imports": imports, "build": total, "phases": outcome.seconds,
+                  "figures": outcome.figure_seconds}))
+"""
+
+
+def timed_process(command: list[str]) -> tuple[float, float]:
+    """Wall and CPU seconds (user + system, its waited-for children included) of ``command``."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    wall = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, cwd=ROOT, env=_env())
+    wall = time.perf_counter() - wall
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def _env() -> dict:
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)}
+
+
+def spread(values: list[float]) -> str:
+    return f"{statistics.median(values):.2f} s ({min(values):.2f}-{max(values):.2f})"
+
+
+def paper_run(directory: Path) -> Path:
+    """Make the paper sweep's run in ``directory`` (its thumbnails kept, as the sweep keeps them)."""
+    run = directory / "paper"
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "sonargrid_cli", "sweep", str(ROOT / "configs" / "paper.yaml"), "--out",
+                    str(run), "--quiet"], check=True, cwd=ROOT, env=_env())
+    print(f"paper run made in {time.perf_counter() - t0:.0f} s: {run}")
+    return run
+
+
+def main() -> None:
+    print_machine()
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--run", type=Path, help="an existing run of configs/paper.yaml (default: make one)")
+    parser.add_argument("--runs", type=int, default=5, help="runs per figure (median and range)")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        run = args.run.resolve() if args.run else paper_run(tmp)
+        n_points = json.loads((run / "manifest.json").read_text()).get("n_points")
+        print(f"run: {run} ({n_points} points)")
+        report = [sys.executable, "-m", "sonargrid_cli", "report", str(run), "--out", str(tmp / "report"), "--force"]
+        timed_process(report)  # warm: the numba cache and the page cache
+        whole = [timed_process(report) for _ in range(args.runs)]
+        print(f"report, whole process, {args.runs} runs: wall {spread([w for w, _ in whole])}, "
+              f"CPU {spread([c for _, c in whole])}")
+        driven = [json.loads(subprocess.run([sys.executable, "-c", DRIVER, str(run), str(tmp / "driven")],
+                                            check=True, capture_output=True, text=True, cwd=ROOT,
+                                            env=_env()).stdout.splitlines()[-1]) for _ in range(args.runs)]
+        print_phases(driven)
+        for command in (["--help"], ["report", "--help"]):
+            times = [timed_process([sys.executable, "-m", "sonargrid_cli", *command]) for _ in range(args.runs)]
+            print(f"sonargrid {' '.join(command)}: wall {spread([w for w, _ in times])}, "
+                  f"CPU {spread([c for _, c in times])}")
+
+
+def print_phases(driven: list[dict]) -> None:
+    """The medians over the driver's runs: imports, the build, its phases, then each figure."""
+    def row(label: str, pairs: list) -> str:
+        return (f"  {label:28s} wall {statistics.median(p[0] for p in pairs):5.2f} s, "
+                f"CPU {statistics.median(p[1] for p in pairs):5.2f} s")
+
+    print("in the report's process (medians):")
+    print(row("imports", [d["imports"] for d in driven]))
+    print(row("build_report", [d["build"] for d in driven]))
+    for phase in driven[0]["phases"]:
+        print(row(f"  {phase}", [d["phases"][phase] for d in driven]))
+    cpu = [sum(c for _, c in d["figures"].values()) for d in driven]
+    print(f"figures, where drawn (medians; their CPU summed: {statistics.median(cpu):.2f} s):")
+    for name in driven[0]["figures"]:
+        print(row(name, [d["figures"][name] for d in driven]))
+
+
+if __name__ == "__main__":
+    main()

@@ -194,6 +194,12 @@ def lexicographic_choice(columns, higher_is_better) -> int:
     return int(pos[np.lexsort(sort_keys)[0]])
 
 
+def average_ranks(values) -> np.ndarray:
+    """1-based ranks of ``values``, ties sharing their average rank (``scipy.stats.rankdata``'s
+    default): pandas' rank, as scipy.stats takes over a second to import."""
+    return pd.Series(np.asarray(values, dtype=float).ravel()).rank(method="average").to_numpy()
+
+
 def spearman(a, b) -> float:
     """Spearman rank correlation of two sequences, with average ranks for ties.
 
@@ -216,10 +222,8 @@ def spearman(a, b) -> float:
     x, y = x[keep], y[keep]
     if x.size < 2:
         return float("nan")
-    from scipy import stats  # slow to import; sweep workers never rank
-
-    rx = stats.rankdata(x)
-    ry = stats.rankdata(y)
+    rx = average_ranks(x)
+    ry = average_ranks(y)
     dx = rx - rx.mean()
     dy = ry - ry.mean()
     sxx, syy = float(dx @ dx), float(dy @ dy)

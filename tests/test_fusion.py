@@ -70,3 +70,11 @@ def test_clamp_is_off_by_default_and_bounds_when_asked():
     assert posterior(50.0) > 0.999999
     assert posterior(50.0, clamp=(0.12, 0.97)) == 0.97
     assert posterior(-np.inf, clamp=(0.12, 0.97)) == 0.12
+
+
+def test_sequential_update_keeps_the_prior_where_certain_evidence_contradicts_it():
+    """0/0 in eq. 6: a cell known free (prior 0) meeting P(s|O) = 1, or known occupied meeting
+    P(s|O) = 0, keeps its prior (no NaN); certain evidence on an unknown cell decides it."""
+    out = sequential_update([0.0, 1.0, 0.5, 0.5], [1.0, 0.0, 1.0, 0.0])
+    np.testing.assert_array_equal(out, [0.0, 1.0, 1.0, 0.0])
+    assert out.dtype == np.float64

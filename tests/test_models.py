@@ -155,3 +155,38 @@ def test_make_model_names_unknown_parameter():
         make_model("proposed", beta=3)
     with pytest.raises(ParameterError, match="unknown model"):
         make_model("himm")
+
+
+def test_a_model_entry_that_contradicts_itself_is_refused():
+    """The registry's own checks on an entry (found missing by the mutation check)."""
+    import dataclasses
+    import re
+
+    from sonargrid_cli.models import registry
+
+    entry = registry.get("proposed")
+    for change, words in ((dict(raster=lambda table, model: table), "give raster and raster_key together"),
+                          (dict(cone_parameter="p9"), "cone_parameter 'p9' is not a parameter"),
+                          (dict(name="other"), "its class ParameterizedModel must have name = 'other'"),
+                          (dict(n_coefficients=0), "n_coefficients must be a whole number >= 1"),
+                          (dict(n_coefficients=2.0), "n_coefficients must be a whole number >= 1")):
+        with pytest.raises(ValueError, match=re.escape(f"model {change.get('name', 'proposed')}: {words}")):
+            dataclasses.replace(entry, **change)
+    assert dataclasses.replace(entry, n_coefficients=1, cone_parameter="").n_coefficients == 1
+
+
+def test_a_parameter_has_a_default_or_a_fact_of_the_log_never_both():
+    from sonargrid_cli.models.registry import Parameter
+
+    assert Parameter("r", None, "cells", "R", "range", from_log="max_range").default is None
+    for default, from_log in ((None, None), (1.0, "max_range"), (None, "speed")):
+        with pytest.raises(ValueError, match="parameter r: give a default or one of"):
+            Parameter("r", default, "cells", "R", "range", from_log=from_log)
+
+
+def test_a_models_help_line_lists_each_parameter_with_its_default_and_unit():
+    from sonargrid_cli.models import registry
+
+    assert registry.get("standard").help().startswith(
+        "standard: beta (15 deg), tolerance (1 cells), max_occupied (0.98), max_range (from the log cells) "
+        "(defaults: beta, tolerance, max_occupied: authors (the paper)")

@@ -441,3 +441,47 @@ def test_a_rule_label_names_the_options_off_their_defaults_and_reads_back():
         rules.parse_label("himm+increment=x")
     with pytest.raises(ParameterError, match="fusion 'himm' has no option 'grow' \\(did you mean 'gro'\\?\\)"):
         rules.parse_label("himm+grow")
+
+
+@pytest.mark.parametrize("name, options", [("himm", {"gro": True, "increment": 4.0}),
+                                           ("ros-layer", {"clear_on_max_reading": True})])
+def test_a_rule_without_a_batched_pass_stacks_its_single_builds_with_their_options(name, options):
+    """build_many of a rule with no batched kernel: each set's map is the rule's own build of that
+    set with the options given, set axis first, down to the parts, moments and measures."""
+    from sonargrid_cli.fusion import rules
+    from sonargrid_cli.models import RosRangeModel
+
+    rule = rules.get(name)
+    assert not rule.batched
+    models = [RosRangeModel(max_angle=a, max_range=40.0) for a in (8.0, 12.0, 15.0)]
+    table = build_table(random_readings(np.random.default_rng(7), 40, no_echo_rate=0.3), GRID, 15.0, 4.0, "free")
+    stacked = rule.build_many(table, models, parts=2, **options)
+    singles = [rule.build(table, m, parts=2, **options) for m in models]
+    plain = rule.build_many(table, models, parts=2)
+    assert not np.array_equal(stacked.posteriors(), plain.posteriors())  # the options reached every build
+    np.testing.assert_array_equal(stacked.posteriors(), np.stack([s.posterior() for s in singles]))
+    np.testing.assert_array_equal(stacked.part_posteriors(1), np.stack([s.part_posterior(1) for s in singles]))
+    np.testing.assert_array_equal(stacked.sampled_cells, [s.sampled_cells for s in singles])
+    assert stacked.moments is None and all(s.moments is None for s in singles)
+    assert stacked.measures() == {} == singles[0].measures()
+
+
+def test_stacked_maps_put_the_set_axis_first_in_every_read_out():
+    from types import SimpleNamespace
+
+    from sonargrid_cli.fusion.rules import StackedMaps
+
+    def one(k):
+        return SimpleNamespace(posterior=lambda: np.full((2, 3), k / 10), part_posterior=lambda part: np.full((2, 3), k + part),
+                               moments=(np.full(6, k), np.zeros(6), np.ones(6)), sampled_cells=k,
+                               measures=lambda: {"conflict": k / 4, "events": k})
+
+    maps = StackedMaps((one(1), one(2)))
+    np.testing.assert_array_equal(maps.posteriors()[:, 0, 0], [0.1, 0.2])
+    np.testing.assert_array_equal(maps.part_posteriors(3)[:, 1, 2], [4.0, 5.0])
+    np.testing.assert_array_equal(maps.moments[0][:, 0], [1, 2])
+    np.testing.assert_array_equal(maps.sampled_cells, [1, 2])
+    measures = maps.measures()
+    assert set(measures) == {"conflict", "events"} and measures["conflict"].dtype == np.float64
+    np.testing.assert_array_equal(measures["conflict"], [0.25, 0.5])
+    assert StackedMaps((one(1), SimpleNamespace(**{**vars(one(2)), "moments": None}))).moments is None

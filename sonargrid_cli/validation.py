@@ -10,6 +10,7 @@ the key path, ``YamlDocument.line`` gives its line. A check beyond the types rai
 from __future__ import annotations
 
 import difflib
+import re
 import math
 from typing import Annotated, ClassVar
 
@@ -63,6 +64,17 @@ class Schema(BaseModel):
                     kind = f"{cls.what} key" if cls.what else "key"
                     raise fail(f"unknown {kind}{suggest(k, known)} (known: {', '.join(sorted(known)) or 'none'})", k)
         return data
+
+
+#: A name that becomes a directory (a run's, a study's, a case's): no path, nothing hidden.
+DIRECTORY_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
+
+
+def directory_name(value):
+    """``value`` when it can name a directory of its own (:data:`DIRECTORY_NAME`), else a schema error."""
+    if not isinstance(value, str) or not DIRECTORY_NAME.match(value):
+        raise fail(f"must be a directory name of letters, digits, '.', '_', '-'; got {short(value)}")
+    return value
 
 
 def short(value, limit: int = 60) -> str:

@@ -53,3 +53,19 @@ def test_a_schema_error_is_one_line_with_file_line_key_and_reason(text, message)
 def test_a_valid_document_gives_the_model():
     trip = validate(Trip, parse_yaml("legs: [{length_m: 2}]\n", "t.yaml"))
     assert trip.legs[0].length_m == 2.0 and trip.legs[0].lit and trip.name == "trip"
+
+
+@pytest.mark.parametrize("name, ok", [("paper", True), ("run.1_b-2", True), ("7", True), (".", False),
+                                      ("..", False), (".hidden", False), ("-rf", False), ("_tmp", False),
+                                      ("a/b", False), ("", False), (3, False)])
+def test_a_directory_name_has_no_path_and_hides_nothing(name, ok):
+    """The one check a sweep's, a study's and a case's directory name pass (validation.directory_name)."""
+    from pydantic_core import PydanticCustomError
+
+    from sonargrid_cli.validation import directory_name
+
+    if ok:
+        assert directory_name(name) == name
+    else:
+        with pytest.raises(PydanticCustomError, match="must be a directory name"):
+            directory_name(name)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, ClassVar
@@ -13,10 +12,9 @@ from pydantic_core import PydanticCustomError
 
 from ..errors import InputError
 from ..formats.world import Material
-from ..validation import Schema, fail, short, validate
+from ..validation import Schema, directory_name, fail, short, validate
 from ..yamlfile import YamlDocument, load_yaml
 
-_NAME_RE = re.compile(r"^[A-Za-z0-9._-]+$")
 MAX_CASES = 1000
 MAX_SEED = 2**63 - 1  # 19 digits: the case's directory name (seed-<k>) stays short
 
@@ -62,11 +60,6 @@ def _file(value, info: ValidationInfo) -> Path:
     return p
 
 
-def _dirname(name):
-    if not isinstance(name, str) or not _NAME_RE.match(name) or name in (".", ".."):
-        raise fail(f"must be a directory name of letters, digits, '.', '_', '-'; got {short(name)}")
-    return name
-
 
 def _seed(s):
     if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s <= MAX_SEED:
@@ -75,7 +68,7 @@ def _seed(s):
 
 
 File = Annotated[Path, BeforeValidator(_file)]
-DirName = Annotated[str, BeforeValidator(_dirname)]
+DirName = Annotated[str, BeforeValidator(directory_name)]
 
 
 class WorldEntry(Schema):
@@ -87,7 +80,7 @@ class WorldEntry(Schema):
     @model_validator(mode="after")
     def _named(self):
         if self.name is None:
-            _dirname(self.world.stem)  # the world file's name names the case's directory
+            directory_name(self.world.stem)  # the world file's name names the case's directory
         return self
 
     @property
@@ -110,7 +103,7 @@ class StudySchema(Schema):
     def _distinct(self, info: ValidationInfo):
         if self.name is None:
             try:
-                _dirname(info.context["stem"])  # the study file's name names the study's directory
+                directory_name(info.context["stem"])  # the study file's name names the study's directory
             except PydanticCustomError as exc:
                 raise fail(exc.message(), "name") from None
         labels = [w.label for w in self.worlds]

@@ -81,7 +81,7 @@ from ..metrics.localisation import LocalisationOptions
 from ..metrics.navigation import NavigationOptions
 from ..models import registry as _registry
 from ..se2 import check_pose
-from ..validation import Positive, Schema, choice, fail, numbers, one_of, short, validate, within
+from ..validation import Positive, Schema, choice, directory_name, fail, numbers, one_of, short, validate, within
 from ..yamlfile import YamlDocument, load_yaml
 from .expressions import ExpressionError, parse_expression
 from .parameters import MAX_POINTS, ParameterProblem, ParameterSpec, expand, range_values, specs_of
@@ -109,7 +109,6 @@ MAX_BINS = 10_000
 MAX_SONAR = 255
 MAX_RANGE_POLICIES = ("drop", "free")
 BACKENDS = ("threads", "loky", "dask")
-_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]*$")
 _SCHEDULER_RE = re.compile(r"^tcp://(?P<host>[^\s:/]+|\[[0-9A-Fa-f:]+\]):(?P<port>\d{1,5})$")
 
 #: The sensor models a config may name: the registry's entries (name, parameters in
@@ -156,12 +155,6 @@ def _window(w: tuple[int, int]) -> tuple[int, int]:
 def _unit(v: float) -> float:
     if not 0 < v < 1:
         raise fail(f"must be in (0, 1) (got {short(v)})")
-    return v
-
-
-def _dirname(v):
-    if not isinstance(v, str) or not _NAME_RE.match(v) or v in (".", ".."):
-        raise fail(f"must be a directory name of letters, digits, '.', '_', '-'; got {short(v)}")
     return v
 
 
@@ -374,7 +367,7 @@ class SweepSchema(RunSchema):
     """A sweep config file: one run written at the top level (``RunSchema``'s keys), or ``runs``."""
 
     what: ClassVar[str] = ""
-    name: Annotated[str, BeforeValidator(_dirname)] | None = None
+    name: Annotated[str, BeforeValidator(directory_name)] | None = None
     logs: LogsSchema
     sonars: Annotated[list[_within(0, MAX_SONAR, " (a sonar number)")], AfterValidator(_sonars)] | None = None
     grid: GridSchema = Field(default_factory=GridSchema)

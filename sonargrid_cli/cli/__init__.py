@@ -15,17 +15,21 @@ import click
 from .. import __version__
 from .common import one_line
 
-# command name -> (module in this package, click object in it); in the order of the data flow
+# command name -> (module in this package, click object in it, the first line of its help: what
+# `sonargrid --help` lists without importing every command; a test keeps it equal to the command's)
 COMMANDS = {
-    "simulate": ("simulate_cmd", "simulate"),
-    "record": ("record_cmd", "record"),
-    "sim-robot": ("sim_robot_cmd", "sim_robot"),
-    "import": ("import_cmd", "import_group"),
-    "map": ("map_cmd", "map_command"),
-    "stats": ("stats_cmd", "stats"),
-    "sweep": ("sweep_cmd", "sweep"),
-    "report": ("report_cmd", "report"),
-    "study": ("study_cmd", "study"),
+    "simulate": ("simulate_cmd", "simulate", "Simulate RUNS sonar logs of an AmigoBot driving through WORLD."),
+    "record": ("record_cmd", "record",
+               "Record sonar readings and odometry poses from an ARCOS robot into a sonarlog."),
+    "sim-robot": ("sim_robot_cmd", "sim_robot",
+                  "Serve a virtual AmigoBot over the ARCOS protocol until Ctrl-C or SIGTERM."),
+    "import": ("import_cmd", "import_group", "Turn recordings made by other tools into sonar logs."),
+    "map": ("map_cmd", "map_command", "Build one evidence-grid map of LOG with a sensor model."),
+    "stats": ("stats_cmd", "stats", "Per-sonar facts of LOG (and LOG2 beside it, with their difference)."),
+    "sweep": ("sweep_cmd", "sweep", "Sweep a sensor model's parameters over a log (CONFIG, default the bundled paper)."),
+    "report": ("report_cmd", "report", "Write the report of a sweep (RUN_DIR, default runs/paper)."),
+    "study": ("study_cmd", "study",
+              "Simulate, sweep and judge every world and seed of a study (CONFIG, default configs/study.yaml)."),
 }
 
 
@@ -57,8 +61,18 @@ class _Group(click.Group):
     def get_command(self, ctx, name):
         if name not in COMMANDS:
             return None
-        module_name, attribute = COMMANDS[name]
+        module_name, attribute, _ = COMMANDS[name]
         return getattr(import_module(f".{module_name}", __name__), attribute)
+
+    def format_commands(self, ctx, formatter):
+        """The command list of ``sonargrid --help`` as click writes it, from :data:`COMMANDS`' first
+        lines: importing every command for its help took 2 s."""
+        from click.utils import make_default_short_help
+
+        limit = formatter.width - 6 - max(len(name) for name in COMMANDS)
+        with formatter.section("Commands"):
+            formatter.write_dl([(name, make_default_short_help(summary, limit))
+                                for name, (_, _, summary) in COMMANDS.items()])
 
     def invoke(self, ctx):
         with warnings.catch_warnings():  # restores showwarning (and the filters) on the way out

@@ -8,6 +8,7 @@ the seed and the sweep resumes, so an interrupted study is finished by the same 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import hashlib
 import json
 import os
@@ -279,14 +280,14 @@ class _CaseSweeper:
     progress: bool
     client: object = None  # the study's dask client, shared by its cases
 
-    def __call__(self, case: StudyCase, progress: bool | None = None):
+    def __call__(self, case: StudyCase):
         from ..sweep import run_sweep
 
         started = time.perf_counter()
         case_dir = self.out_dir / case.world_name / f"seed-{case.seed}"
         sweep = sweep_config_for(self.config.sweep, case_dir, case)
         outcome = run_sweep(sweep, case_dir / "sweep", self.jobs, self.backend, self.scheduler,
-                            progress=self.progress if progress is None else progress, client=self.client)
+                            progress=self.progress, client=self.client)
         return sweep, outcome, time.perf_counter() - started
 
 
@@ -318,10 +319,11 @@ def _at_once(cases, sweep_case: _CaseSweeper, out_dir: Path, echo, at_once: int)
 
     sweeps_started = time.perf_counter()
     echo(f"sweeping {len(cases)} cases, {at_once} at once")
+    quiet = dataclasses.replace(sweep_case, progress=False)  # bars of cases side by side would garble
     outcomes: dict[int, tuple] = {}
     with ThreadPoolExecutor(max_workers=at_once, thread_name_prefix="case") as pool:
         def start(i):
-            return None if sweeps_stopping() else sweep_case(cases[i], progress=False)
+            return None if sweeps_stopping() else quiet(cases[i])
 
         futures = {pool.submit(start, i): i for i in range(len(cases))}
         try:

@@ -304,7 +304,7 @@ def _run_with(workers: contextlib.ExitStack, store: RunStore, manifest: dict, co
         )
         store.write_manifest(manifest)
         del inputs  # the workers memory-map the saved tables: free this process's copies
-        if _INTERRUPT.is_set():  # a signal seen by another thread (a study's cases at once)
+        if sweeps_stopping():  # a signal seen by another thread (a study's cases at once)
             raise KeyboardInterrupt
 
         measures = manifest.get("columns")  # the evaluator's measures, as its first chunk wrote them

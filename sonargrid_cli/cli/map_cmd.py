@@ -158,7 +158,7 @@ def map_command(log, model, sets, fusion, rule_options, gro, resolution, size, o
         write_atomically(npy, lambda out: np.save(out, posterior))
         click.echo(f"wrote {npy}")
     if png is not None:
-        from ..render import save_map_png  # matplotlib only when a picture is asked for
+        from ..render.maps import save_map_png  # matplotlib only when a picture is asked for
 
         save_map_png(png, posterior, grid, f"{log.name}: {model} model, {described}, {rule}")
         click.echo(f"wrote {png}")

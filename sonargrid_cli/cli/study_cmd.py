@@ -21,7 +21,7 @@ EXIT_INTERRUPTED = 130
 @click.option("--backend", type=click.Choice(["threads", "loky", "dask"]),
               help="Where each case's sweep runs its batches: threads in this process, loky worker processes, "
                    "or a dask cluster (default: the sweep config's, else threads). The runs are simulated "
-                   "on this machine's cores.")
+                   "on this machine's cores, or with dask on the cluster's workers.")
 @click.option("--scheduler", metavar="tcp://HOST:PORT", callback=scheduler_option,
               help="dask.distributed scheduler (with --backend dask; default: a local cluster). The study "
                    "directory must be on a file system every worker reads, as for a sweep.")

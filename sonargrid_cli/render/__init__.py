@@ -1,6 +1,5 @@
-"""Figures: maps and models drawn as the paper draws them (red occupied, blue empty)."""
+"""Figures: maps and models drawn as the paper draws them (red occupied, blue empty).
 
-from .figure import new_figure, save_figure
-from .maps import MAP_CMAP, draw_map, save_map_png
-
-__all__ = ["MAP_CMAP", "draw_map", "new_figure", "save_figure", "save_map_png"]
+The modules are imported by name (``render.maps``, ``render.figure``, ``render.thumbnails``):
+a sweep's workers keep thumbnails and need no matplotlib, which takes about a second to import.
+"""

@@ -66,9 +66,10 @@ def elfes_cell(c, k, r, alpha):
     in_occupied = d <= c[1, k]
     x_occupied = d * c[2, k]
     x_empty = (r - c[3, k]) * c[5, k]
-    value = (0.5 + c[8, k] * (1.0 - x_occupied * x_occupied) * angular if in_occupied
-             else 0.5 - c[7, k] * (1.0 - x_empty * x_empty) * angular)
-    # selected without a branch, for vector code on AVX2 (see models/proposed.py)
+    occupied = 0.5 + c[8, k] * (1.0 - x_occupied * x_occupied) * angular
+    empty = 0.5 - c[7, k] * (1.0 - x_empty * x_empty) * angular
+    value = occupied if in_occupied else empty
+    # both computed and one selected, without a branch or a masked load (see models/proposed.py)
     inside = (angular > 0.0) & (in_occupied | ((c[3, k] <= r) & (r < c[4, k])))
     return value if inside else 0.5
 

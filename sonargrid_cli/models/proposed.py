@@ -36,13 +36,17 @@ def proposed_reading(params, s, free, out):
 def proposed_cell(c, k, r, alpha):
     """P(s|O) of a cell at distance r (cells) and angle alpha (degrees), from ``proposed_reading``'s values, column ``k`` of ``c``.
 
-    Both regions' values are computed and one is selected, without a branch, so that the
-    batched kernel's loop over K sets becomes vector code on AVX2 as on AVX-512 (the
-    branchy form ran 1.5x slower there); the selected value is the same float.
+    Both regions' values are computed, from coefficients loaded whatever the region, and one
+    is selected, without a branch: the batched kernel's loop over K sets becomes vector code
+    on AVX2 as on AVX-512 (the branchy form ran 1.5x slower there), and with no masked loads,
+    which a choice between two loaded expressions compiles to (the kernel 1.5x slower on an
+    AMD EPYC with AVX2). The selected value is the same float.
     """
     d = abs(r - c[0, k])
     in_region1 = d <= c[1, k]
-    on_axis = (c[3, k] - c[2, k] * d) if in_region1 else (c[4, k] + c[5, k] * r)
+    near = c[3, k] - c[2, k] * d  # Region 1, falling away from the echo
+    far = c[4, k] + c[5, k] * r  # Region 2, rising from the sonar
+    on_axis = near if in_region1 else far
     value = (c[7, k] - alpha) * c[8, k] * (on_axis - 0.5) + 0.5
     inside = (in_region1 | (r < c[6, k])) & (alpha <= c[7, k])
     return value if inside else 0.5

@@ -39,8 +39,9 @@ def standard_cell(c, k, r, alpha):
     """
     strength = ((c[5, k] - r) * c[6, k] + (c[3, k] - alpha) * c[4, k]) / 2.0
     in_region1 = abs(r - c[0, k]) <= c[1, k]
-    value = strength * c[7, k] if in_region1 else 1.0 - strength
-    # selected without a branch, for vector code on AVX2 (see proposed_cell)
+    occupied, empty = strength * c[7, k], 1.0 - strength
+    value = occupied if in_region1 else empty
+    # both computed and one selected, without a branch or a masked load (see proposed_cell)
     inside = (alpha <= c[3, k]) & (r < c[5, k]) & (in_region1 | (r < c[2, k]))
     return value if inside else 0.5
 

@@ -459,7 +459,10 @@ def heldout_many(maps, pset: PredictionSet, part: int = 0) -> tuple[np.ndarray, 
 @njit(cache=True, nogil=True)
 def _forward_ll_many(maps_t, readings, offsets, cells, bins, n_bins, echo, rule, floor, uniform):
     """The forward model's mean log-likelihood per reading of ``readings`` for each of K maps
-    given as a (n_cells, K) array (one cell's K values contiguous: the inner loops run over K)."""
+    given as a (n_cells, K) array (one cell's K values contiguous: the inner loops run over K).
+
+    A cell's values are read as ``maps_t[c, m]``, not through a row view ``maps_t[c]``: a view
+    per row costs its reference counting, and made the pass 2.2x slower."""
     k_maps = maps_t.shape[1]
     survive = np.empty(k_maps)
     q = np.empty(k_maps)
@@ -479,16 +482,16 @@ def _forward_ll_many(maps_t, readings, offsets, cells, bins, n_bins, echo, rule,
                 for m in range(k_maps):
                     q[m] = 0.0
             while row < end and bins[row] == b:
-                values = maps_t[cells[row]]  # the cell's K values, contiguous: a vector loop
+                c = cells[row]  # the cell's K values are contiguous: each loop over K is a vector loop
                 if rule == 0:
                     for m in range(k_maps):
-                        q[m] *= 1.0 - values[m]
+                        q[m] *= 1.0 - maps_t[c, m]
                 elif rule == 1:
                     for m in range(k_maps):
-                        q[m] = max(q[m], values[m])
+                        q[m] = max(q[m], maps_t[c, m])
                 else:
                     for m in range(k_maps):
-                        q[m] += values[m]
+                        q[m] += maps_t[c, m]
                 n_in += 1
                 row += 1
             if n_in == 0:

@@ -9,7 +9,7 @@ factors of a robot profile.
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, make_dataclass
 
 from .errors import DecodeError, ParameterError
 from .packet import MAX_PACKET_BYTES, Packet, frame, parse_frame
@@ -65,6 +65,40 @@ def _cstr(text: str, name: str) -> bytes:
     if b"\x00" in raw:
         raise ParameterError(f"{name} must not contain NUL")
     return raw + b"\x00"
+
+
+def _read_fields(data: bytes, pos: int, layout) -> tuple[dict, int]:
+    """The fields of ``layout`` read in order from ``pos`` while they are whole (a string with
+    its NUL): ({name: value}, the position after the last one read)."""
+    values = {}
+    for name, kind in layout:
+        if kind == "str":
+            text, new_pos, terminated = _read_cstr(data, pos)
+            if not terminated:
+                break
+            values[name], pos = text, new_pos
+            continue
+        st = struct.Struct(_KINDS[kind])
+        if len(data) - pos < st.size:
+            break
+        (values[name],) = st.unpack_from(data, pos)
+        pos += st.size
+    return values, pos
+
+
+def _write_fields(obj, layout, what: str) -> bytes:
+    """The fields of ``layout`` packed in order up to the last one of ``obj`` that is not None;
+    a None before it is a ParameterError."""
+    present = [getattr(obj, name) is not None for name, _ in layout]
+    n = max((i + 1 for i, p in enumerate(present) if p), default=0)
+    if not all(present[:n]):
+        gap = next(name for (name, _), p in zip(layout, present) if not p)
+        raise ParameterError(f"{what} {gap} is None but a later field is set")
+    parts = []
+    for name, kind in layout[:n]:
+        value = getattr(obj, name)
+        parts.append(_cstr(value, name) if kind == "str" else _pack(kind, value, name))
+    return b"".join(parts)
 
 
 # --- SYNC2 reply ------------------------------------------------------------------
@@ -157,6 +191,11 @@ _SIP_TAIL = (
 _SIP_HEAD = struct.Struct("<HHhhhBHhHBB")  # x, y, th, lvel, rvel, battery, stall, control, flags, compass, count
 
 
+def _bit(word: str, mask: int) -> property:
+    """A property: whether the ``mask`` bit of the raw word ``word`` is set."""
+    return property(lambda self: bool(getattr(self, word) & mask))
+
+
 @dataclass(frozen=True)
 class Sip:
     """A standard server information packet, in raw robot units.
@@ -232,9 +271,10 @@ class Sip:
     def battery_volts(self) -> float:
         return self.battery / 10.0
 
-    @property
-    def motors_enabled(self) -> bool:
-        return bool(self.flags & 0x01)
+    motors_enabled = _bit("flags", 0x01)
+    estop = _bit("flags", 0x20)
+    left_stall = _bit("stall_and_bumps", 0x0001)
+    right_stall = _bit("stall_and_bumps", 0x0100)
 
     @property
     def sonar_arrays(self) -> int:
@@ -244,18 +284,6 @@ class Sip:
     @property
     def sonar_enabled(self) -> bool:
         return self.sonar_arrays != 0
-
-    @property
-    def estop(self) -> bool:
-        return bool(self.flags & 0x20)
-
-    @property
-    def left_stall(self) -> bool:
-        return bool(self.stall_and_bumps & 0x0001)
-
-    @property
-    def right_stall(self) -> bool:
-        return bool(self.stall_and_bumps & 0x0100)
 
     @property
     def rear_bumpers(self) -> int:
@@ -343,14 +371,7 @@ def decode_sip(packet: Packet | bytes) -> Sip:
         SonarReading(data[pos + 3 * k], data[pos + 3 * k + 1] | (data[pos + 3 * k + 2] << 8))
         for k in range(count)
     )
-    pos += 3 * count
-    tail = {}
-    for name, kind in _SIP_TAIL:
-        st = struct.Struct(_KINDS[kind])
-        if len(data) - pos < st.size:
-            break
-        (tail[name],) = st.unpack_from(data, pos)
-        pos += st.size
+    tail, pos = _read_fields(data, pos + 3 * count, _SIP_TAIL)
     return Sip(
         moving=packet.id == SIP_MOVING,
         x=x & 0x7FFF,
@@ -410,14 +431,7 @@ def encode_sip(sip: Sip) -> bytes:
     ]
     for s in sip.sonars:
         parts.append(_pack("u8", s.number, "sonar number") + _pack("u16", s.range, "sonar range"))
-    present = [getattr(sip, name) is not None for name, _ in _SIP_TAIL]
-    n_tail = max((i + 1 for i, p in enumerate(present) if p), default=0)
-    if not all(present[:n_tail]):
-        gap = next(name for (name, _), p in zip(_SIP_TAIL, present) if not p)
-        raise ParameterError(f"SIP tail field {gap} is None but a later field is set")
-    for name, kind in _SIP_TAIL[:n_tail]:
-        parts.append(_pack(kind, getattr(sip, name), name))
-    parts.append(sip.extra)
+    parts += [_write_fields(sip, _SIP_TAIL, "SIP tail field"), sip.extra]
     return frame(sip.packet_type, b"".join(parts), limit=MAX_PACKET_BYTES)
 
 
@@ -496,91 +510,28 @@ _CONFIG_LAYOUT = (
 )
 
 
-@dataclass(frozen=True)
-class ConfigPacket:
-    """A CONFIGpac (0x20), the robot's answer to CONFIG.
+def _autobaud(self) -> bool:
+    """Whether the robot switches speed on HOSTBAUD (reset_baud byte == 2)."""
+    return self.reset_baud == 2
 
-    Fields follow ARIA's ``ArRobotConfigPacketReader`` in order. Old firmware
-    (AmigOS) sends fewer fields than ARIA knows; fields past the end of the
+
+# one field per entry of the layout, in its order, each None by default
+ConfigPacket = make_dataclass(
+    "ConfigPacket",
+    [(name, (str if kind == "str" else int) | None, None) for name, kind in _CONFIG_LAYOUT],
+    frozen=True,
+    namespace={
+        "__module__": __name__,
+        "__doc__": """A CONFIGpac (0x20), the robot's answer to CONFIG.
+
+    Fields follow ARIA's ``ArRobotConfigPacketReader`` in order (``_CONFIG_LAYOUT``). Old
+    firmware (AmigOS) sends fewer fields than ARIA knows; fields past the end of the
     packet are None. Velocities are mm/s and deg/s, accelerations mm/s^2 and
     deg/s^2, the cycles ms, bauds codes 0..4 (9600..115200), voltages 0.1 V.
-    """
-
-    robot_type: str | None = None
-    subtype: str | None = None
-    serial_number: str | None = None
-    four_mots: int | None = None
-    rot_vel_top: int | None = None
-    trans_vel_top: int | None = None
-    rot_accel_top: int | None = None
-    trans_accel_top: int | None = None
-    pwm_max: int | None = None
-    name: str | None = None
-    sip_cycle_time: int | None = None
-    host_baud: int | None = None
-    aux1_baud: int | None = None
-    has_gripper: int | None = None
-    front_sonar: int | None = None
-    rear_sonar: int | None = None
-    low_battery: int | None = None
-    rev_count: int | None = None
-    watchdog: int | None = None
-    normal_mpacs: int | None = None
-    stall_val: int | None = None
-    stall_count: int | None = None
-    joy_vel: int | None = None
-    joy_rot_vel: int | None = None
-    rot_vel_max: int | None = None
-    trans_vel_max: int | None = None
-    rot_accel: int | None = None
-    rot_decel: int | None = None
-    rot_kp: int | None = None
-    rot_kv: int | None = None
-    rot_ki: int | None = None
-    trans_accel: int | None = None
-    trans_decel: int | None = None
-    trans_kp: int | None = None
-    trans_kv: int | None = None
-    trans_ki: int | None = None
-    front_bumps: int | None = None
-    rear_bumps: int | None = None
-    has_charger: int | None = None
-    sonar_cycle: int | None = None
-    reset_baud: int | None = None
-    gyro_type: int | None = None
-    drift_factor: int | None = None
-    aux2_baud: int | None = None
-    aux3_baud: int | None = None
-    ticks_mm: int | None = None
-    shutdown_voltage: int | None = None
-    firmware_version: str | None = None
-    gyro_cw: int | None = None
-    gyro_ccw: int | None = None
-    kinematics_delay: int | None = None
-    lat_vel_top: int | None = None
-    lat_accel_top: int | None = None
-    lat_vel_max: int | None = None
-    lat_accel: int | None = None
-    lat_decel: int | None = None
-    powerbot_charge_threshold: int | None = None
-    pdb_port: int | None = None
-    gyro_rate_limit: int | None = None
-    high_temperature_shutdown: int | None = None
-    power_bits: int | None = None
-    battery_type: int | None = None
-    state_of_charge_low: int | None = None
-    state_of_charge_shutdown: int | None = None
-    firmware_bootloader_version: str | None = None
-    config_flags: int | None = None
-    gyro_fw_version: int | None = None
-
-    @property
-    def autobaud(self) -> bool:
-        """Whether the robot switches speed on HOSTBAUD (reset_baud byte == 2)."""
-        return self.reset_baud == 2
-
-
-assert [f.name for f in fields(ConfigPacket)] == [n for n, _ in _CONFIG_LAYOUT]
+    """,
+        "autobaud": property(_autobaud),
+    },
+)
 
 
 def decode_config(packet: Packet | bytes) -> ConfigPacket:
@@ -607,20 +558,7 @@ def decode_config(packet: Packet | bytes) -> ConfigPacket:
     packet = _as_packet(packet)
     if packet.id != CONFIG_ID:
         raise DecodeError(f"a CONFIGpac has ID 0x20, got {packet.id:#04x}")
-    data, pos, values = packet.data, 0, {}
-    for name, kind in _CONFIG_LAYOUT:
-        if kind == "str":
-            text, new_pos, terminated = _read_cstr(data, pos)
-            if not terminated:
-                break
-            values[name], pos = text, new_pos
-            continue
-        st = struct.Struct(_KINDS[kind])
-        if len(data) - pos < st.size:
-            break
-        (values[name],) = st.unpack_from(data, pos)
-        pos += st.size
-    return ConfigPacket(**values)
+    return ConfigPacket(**_read_fields(packet.data, 0, _CONFIG_LAYOUT)[0])
 
 
 def encode_config(config: ConfigPacket) -> bytes:
@@ -643,13 +581,4 @@ def encode_config(config: ConfigPacket) -> bytes:
     ParameterError
         A value that does not fit, a gap, or a packet over 200 bytes.
     """
-    present = [getattr(config, name) is not None for name, _ in _CONFIG_LAYOUT]
-    n = max((i + 1 for i, p in enumerate(present) if p), default=0)
-    if not all(present[:n]):
-        gap = next(name for (name, _), p in zip(_CONFIG_LAYOUT, present) if not p)
-        raise ParameterError(f"CONFIGpac field {gap} is None but a later field is set")
-    parts = []
-    for name, kind in _CONFIG_LAYOUT[:n]:
-        value = getattr(config, name)
-        parts.append(_cstr(value, name) if kind == "str" else _pack(kind, value, name))
-    return frame(CONFIG_ID, b"".join(parts), limit=MAX_PACKET_BYTES)
+    return frame(CONFIG_ID, _write_fields(config, _CONFIG_LAYOUT, "CONFIGpac field"), limit=MAX_PACKET_BYTES)

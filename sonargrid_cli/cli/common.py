@@ -83,6 +83,19 @@ def parse_start_pose(ctx, param, value: str | None):
                                  f"(got {value!r})", ctx=ctx, param=param) from None
 
 
+def check_output(path: Path | None, option: str, force: bool) -> None:
+    """Refuse, before any work, an output file ``option`` names that is a directory, lies in no
+    directory, or exists without ``--force``."""
+    if path is None:
+        return
+    if path.is_dir():
+        raise click.BadParameter(f"{path} is a directory; give a file name", param_hint=option)
+    if not path.absolute().parent.is_dir():
+        raise click.BadParameter(f"{path.parent}: no such directory", param_hint=option)
+    if path.exists() and not force:
+        raise click.ClickException(f"{path} exists (use --force to overwrite)")
+
+
 def check_can_create(path: Path) -> None:
     """Fail early, in one line, when the file ``path`` could not be created.
 

@@ -22,7 +22,12 @@ from ..logs import load_robot, write_log
 from .common import check_can_create, make_dir, one_line_errors, parse_start_pose
 
 # Options every import takes (one definition, as pip-tools' scripts/options.py).
+out_option = click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
+                          help="The sonar log to write, e.g. run1.sonarlog.")
 force_option = click.option("--force", is_flag=True, help="Overwrite --out if it exists.")
+pose_lookup_option = click.option(
+    "--pose-lookup", type=click.Choice(POSE_LOOKUPS), default="interpolate", show_default=True,
+    help="Pose at a reading's time: interpolated odometry, the nearest earlier pose, or the nearest in time.")
 start_pose_option = click.option(
     "--start-pose", callback=parse_start_pose, metavar="X,Y,TH",
     help="Where the robot started in the world file's or map's frame (metres, metres, degrees), "
@@ -41,13 +46,18 @@ def import_group() -> None:
     """
 
 
-def _echo_warnings(caught, category) -> None:
-    """The importer's own warnings as ``warning:`` lines; any other warning passed on as it came."""
+def _reporting(category, read):
+    """``read()``, then the importer's own warnings (``category``) as ``warning:`` lines; any other
+    warning passed on as it came."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", category)
+        result = read()
     for warning in caught:
         if issubclass(warning.category, category):
             click.echo(f"warning: {warning.message}", err=True)
         else:
             warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
+    return result
 
 
 def _parse_sonar_map(ctx, param, values) -> dict:
@@ -84,10 +94,18 @@ def _check_out(out: Path, force: bool) -> None:
     check_can_create(out)
 
 
+def _write(out: Path, header: dict, frame, start_pose) -> float:
+    """Write the log, with --start-pose in its header; the seconds it spans."""
+    if start_pose is not None:
+        header["start_pose"] = list(start_pose)  # the log is in the start frame; this places it in the world
+    make_dir(out.parent)
+    write_log(out, header, frame)
+    return float(frame["t_s"].iloc[-1] - frame["t_s"].iloc[0]) if len(frame) else 0.0
+
+
 @import_group.command("rosbag")
 @click.argument("bag", type=click.Path(path_type=Path))
-@click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="The sonar log to write, e.g. run1.sonarlog.")
+@out_option
 @click.option("--robot", default="p3dx", show_default=True,
               help="Robot profile (p3dx, amigo, amigo-sh, or a profile YAML): sonar mounts and max range.")
 @click.option("--pose-topic", default=DEFAULT_POSE_TOPIC, show_default=True,
@@ -103,9 +121,7 @@ def _check_out(out: Path, force: bool) -> None:
                    "[default: the trailing number of the frame id or topic, as in sonar_3 or /sonar/3].")
 @click.option("--stamps", type=click.Choice(STAMP_SOURCES), default="header", show_default=True,
               help="Message times: header stamps, or the bag's record times.")
-@click.option("--pose-lookup", type=click.Choice(POSE_LOOKUPS), default="interpolate", show_default=True,
-              help="Pose at a reading's time: interpolated odometry, the nearest earlier pose, "
-                   "or the nearest in time.")
+@pose_lookup_option
 @click.option("--changed-only", is_flag=True,
               help="Keep a transducer's reading only when its range changed (RosAria repeats "
                    "each transducer's latest reading in every cloud).")
@@ -135,23 +151,15 @@ def rosbag(bag, out, robot, pose_topic, sonar_topic, range_topics, sonar_map, st
     options = RosbagImportOptions(pose_topic=pose_topic, sonar_topic=sonar_topic,
                                   range_topics=range_topics, sonar_map=sonar_map, stamps=stamps,
                                   pose_lookup=pose_lookup, changed_only=changed_only)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RosbagImportWarning)
-        header, frame = import_rosbag(bag, profile, options)
-    _echo_warnings(caught, RosbagImportWarning)
-    if start_pose is not None:
-        header["start_pose"] = list(start_pose)  # the log is in the start frame; this places it in the world
-    make_dir(out.parent)
-    write_log(out, header, frame)
-    duration = float(frame["t_s"].iloc[-1] - frame["t_s"].iloc[0]) if len(frame) else 0.0
+    header, frame = _reporting(RosbagImportWarning, lambda: import_rosbag(bag, profile, options))
+    duration = _write(out, header, frame, start_pose)
     click.echo(f"{len(frame)} readings over {duration:.1f} s from {', '.join(header['sonar_topics'])} "
                f"-> {out}", err=True)
 
 
 @import_group.command("table")
 @click.argument("spec", type=click.Path(path_type=Path))
-@click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="The sonar log to write, e.g. run1.sonarlog.")
+@out_option
 @force_option
 @start_pose_option
 @one_line_errors
@@ -175,11 +183,7 @@ def table(spec, out, force, start_pose):
     loaded = load_table_spec(spec)
     check_distinct({"--out": out}, loaded.inputs())  # even with --force: never write over an input
     header, frame = import_table(loaded)
-    if start_pose is not None:
-        header["start_pose"] = list(start_pose)
-    make_dir(out.parent)
-    write_log(out, header, frame)
-    duration = float(frame["t_s"].iloc[-1] - frame["t_s"].iloc[0])
+    duration = _write(out, header, frame, start_pose)
     click.echo(f"{len(frame)} readings of sonars {','.join(map(str, header['used_sonars']))} over "
                f"{duration:.1f} s from {header['ranges_file']} -> {out}", err=True)
 
@@ -195,8 +199,7 @@ def _parse_device(ctx, param, value):
 
 @import_group.command("player")
 @click.argument("logfile", type=click.Path(path_type=Path))
-@click.option("--out", required=True, type=click.Path(dir_okay=False, path_type=Path),
-              help="The sonar log to write, e.g. run1.sonarlog.")
+@out_option
 @click.option("--robot", default="p3dx", show_default=True,
               help="Robot profile (p3dx, amigo, amigo-sh, or a profile YAML): the sonar mounts when the log "
                    "has no geometry message, and the maximum range unless a ranger config gives it.")
@@ -204,9 +207,7 @@ def _parse_device(ctx, param, value):
               help="The odometry device [default: the log's only position2d device].")
 @click.option("--sonar", callback=_parse_device, metavar="sonar:N|ranger:N",
               help="The range device [default: the log's only sonar or ranger device].")
-@click.option("--pose-lookup", type=click.Choice(POSE_LOOKUPS), default="interpolate", show_default=True,
-              help="Pose at a reading's time: interpolated odometry, the nearest earlier pose, "
-                   "or the nearest in time.")
+@pose_lookup_option
 @force_option
 @start_pose_option
 @one_line_errors
@@ -228,14 +229,8 @@ def player(logfile, out, robot, position, sonar, pose_lookup, force, start_pose)
     _check_out(out, force)
     check_distinct({"--out": out}, {"LOGFILE": logfile, **({"--robot": Path(robot)} if Path(robot).suffix else {})})
     profile = load_robot(robot)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", PlayerImportWarning)
-        header, frame = import_player(logfile, profile, position, sonar, pose_lookup)
-    _echo_warnings(caught, PlayerImportWarning)
-    if start_pose is not None:
-        header["start_pose"] = list(start_pose)
-    make_dir(out.parent)
-    write_log(out, header, frame)
-    duration = float(frame["t_s"].iloc[-1] - frame["t_s"].iloc[0])
+    header, frame = _reporting(PlayerImportWarning, lambda: import_player(logfile, profile, position, sonar,
+                                                                          pose_lookup))
+    duration = _write(out, header, frame, start_pose)
     click.echo(f"{len(frame)} readings of {header['sonar_device']} (sonars {','.join(map(str, header['used_sonars']))}) "
                f"over {duration:.1f} s, mounts from {header['mounts_from']} -> {out}", err=True)

@@ -15,7 +15,7 @@ from ..mapping import grid_for_log, header_used_sonars, map_log, model_for_log, 
 from ..fusion import RULES
 from ..fusion.rules import label, parse_options
 from ..models import MODELS
-from .common import FiniteFloat, one_line_errors, parse_pair
+from .common import FiniteFloat, check_output, one_line_errors, parse_pair
 
 
 def _parse_sets(values: tuple[str, ...]) -> dict:
@@ -106,8 +106,6 @@ def map_command(log, model, sets, fusion, rule_options, gro, resolution, size, o
     size = parse_pair(size, "x", int, "--size")
     origin = parse_pair(origin, ",", float, "--origin")
     sonar_list = _parse_sonars(sonars)
-    if resolution <= 0:
-        raise click.BadParameter("must be > 0", param_hint="--resolution")
     if size is not None and min(size) < 1:
         raise click.BadParameter("both sizes must be at least 1", param_hint="--size")
     outputs = [(npy, "--npy"), (png, "--png")]
@@ -126,12 +124,7 @@ def map_command(log, model, sets, fusion, rule_options, gro, resolution, size, o
         if path is not None:
             seen[path.absolute()] = option
     for path, option in outputs:  # before the work, not after it
-        if path is not None and path.is_dir():
-            raise click.BadParameter(f"{path} is a directory; give a file name", param_hint=option)
-        if path is not None and not path.absolute().parent.is_dir():
-            raise click.BadParameter(f"{path.parent}: no such directory", param_hint=option)
-        if path is not None and path.exists() and not force:
-            raise click.ClickException(f"{path} exists (use --force to overwrite)")
+        check_output(path, option, force)
     sonar_log = read_log(log)
     _check_bounds(sonar_log)
     chosen = sonar_list if sonar_list is not None else header_used_sonars(sonar_log)

@@ -11,18 +11,7 @@ from ..analysis import stats as st
 from ..atomic import write_atomically
 from ..errors import InputError
 from ..logs import read_log
-from .common import FiniteFloat, one_line_errors, parse_start_pose
-
-
-def _check_output(path: Path | None, option: str, force: bool) -> None:
-    if path is None:
-        return
-    if path.is_dir():
-        raise click.BadParameter(f"{path} is a directory; give a file name", param_hint=option)
-    if not path.absolute().parent.is_dir():
-        raise click.BadParameter(f"{path.parent}: no such directory", param_hint=option)
-    if path.exists() and not force:
-        raise click.ClickException(f"{path} exists (use --force to overwrite)")
+from .common import FiniteFloat, check_output, one_line_errors, parse_start_pose
 
 
 def incidence_csv_path(csv: Path) -> Path:
@@ -86,9 +75,9 @@ def stats(log, log2, straight, straight_window, straight_deg, set_aside, world, 
       sonargrid stats real.sonarlog sim/run-1.sonarlog --straight --csv cmp.csv --png cmp.png
     """
     for path, option in ((csv, "--csv"), (png, "--png")):
-        _check_output(path, option, force)
+        check_output(path, option, force)
     if csv is not None:
-        _check_output(incidence_csv_path(csv), "--csv", force)
+        check_output(incidence_csv_path(csv), "--csv", force)
     if csv is not None and png is not None and csv.absolute() == png.absolute():
         raise click.BadParameter(f"{png} is also --csv: give the figure another name", param_hint="--png")
     paths = [log] + ([log2] if log2 is not None else [])

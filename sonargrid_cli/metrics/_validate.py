@@ -7,6 +7,7 @@ caller's grid.
 
 from __future__ import annotations
 
+import math
 import numbers
 
 import numpy as np
@@ -86,6 +87,24 @@ def check_threshold(threshold, name: str = "threshold") -> float:
     if not 0.0 <= t <= 1.0:
         raise ParameterError(f"{name} must lie in [0, 1], got {threshold!r}")
     return t
+
+
+def check_number(value, name: str, positive: bool = False) -> float:
+    """``value`` as a float: a finite real number > 0 (``positive``) or >= 0, else a ParameterError."""
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value)
+            or value < 0 or (positive and value == 0)):
+        raise ParameterError(f"{name} must be a finite number {'>' if positive else '>='} 0, got {value!r}")
+    return float(value)
+
+
+def as_posterior_stack(maps) -> np.ndarray:
+    """``maps`` as a (K, H, W) float64 stack of K >= 1 finite posteriors in [0, 1]."""
+    stack = as_float_array(maps, "maps", ndim=3)
+    if stack.shape[0] == 0:
+        raise MetricInputError("maps must hold at least one map, got shape (0, ...)")
+    if not np.isfinite(stack).all() or stack.min() < 0.0 or stack.max() > 1.0:
+        raise MetricInputError("maps must be finite posteriors in [0, 1]")
+    return stack
 
 
 def check_int(value, name: str, minimum: int) -> int:

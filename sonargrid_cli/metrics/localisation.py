@@ -74,7 +74,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -83,7 +82,7 @@ from numba import njit
 
 from ..errors import ParameterError
 from ..geometry.grid import Grid
-from ._validate import MetricInputError, as_float_array, check_int, check_threshold
+from ._validate import MetricInputError, as_float_array, as_posterior_stack, check_int, check_number, check_threshold
 
 __all__ = [
     "LOCALISATION_COLUMNS",
@@ -102,18 +101,6 @@ __all__ = [
 #: The results columns of :func:`localisation_scores`, in order.
 LOCALISATION_COLUMNS = ("loc_rms_mm", "loc_p95_mm", "loc_heading_deg", "loc_lost", "loc_odometry_rms_mm",
                         "loc_global_converge_s")
-
-
-def _positive(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value <= 0:
-        raise ParameterError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
-
-
-def _non_negative(value, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value < 0:
-        raise ParameterError(f"{name} must be a finite number >= 0, got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -201,7 +188,7 @@ class LocalisationOptions:
         check_int(self.global_particles, "global_particles", 0)
         check_int(self.runs, "runs", 1)
         if self.global_horizon_s is not None:
-            _positive(self.global_horizon_s, "global_horizon_s")
+            check_number(self.global_horizon_s, "global_horizon_s", positive=True)
         check_int(self.seed, "seed", 0)
         check_int(self.update_every, "update_every", 1)
         check_int(self.reading_stride, "reading_stride", 1)
@@ -209,20 +196,20 @@ class LocalisationOptions:
         if not isinstance(alphas, tuple) or len(alphas) != 4:
             raise ParameterError(f"motion_alphas must be a tuple of 4 numbers, got {alphas!r}")
         for i, a in enumerate(alphas, 1):
-            _non_negative(a, f"motion_alphas alpha{i}")
-        _non_negative(self.degrade_distance_fraction, "degrade_distance_fraction")
-        _non_negative(self.degrade_deg_per_turn, "degrade_deg_per_turn")
-        _non_negative(self.start_spread_mm, "start_spread_mm")
-        _non_negative(self.start_spread_deg, "start_spread_deg")
-        _positive(self.sigma_hit_mm, "sigma_hit_mm")
-        _non_negative(self.z_hit, "z_hit")
-        _positive(self.z_rand, "z_rand")  # > 0: no end point may have likelihood 0
+            check_number(a, f"motion_alphas alpha{i}")
+        check_number(self.degrade_distance_fraction, "degrade_distance_fraction")
+        check_number(self.degrade_deg_per_turn, "degrade_deg_per_turn")
+        check_number(self.start_spread_mm, "start_spread_mm")
+        check_number(self.start_spread_deg, "start_spread_deg")
+        check_number(self.sigma_hit_mm, "sigma_hit_mm", positive=True)
+        check_number(self.z_hit, "z_hit")
+        check_number(self.z_rand, "z_rand", positive=True)  # > 0: no end point may have likelihood 0
         check_threshold(self.threshold)
         fraction = self.resample_neff_fraction
-        if _positive(fraction, "resample_neff_fraction") > 1.0:
+        if check_number(fraction, "resample_neff_fraction", positive=True) > 1.0:
             raise ParameterError(f"resample_neff_fraction must lie in (0, 1], got {fraction!r}")
-        _positive(self.reading_period_s, "reading_period_s")
-        _positive(self.lost_mm, "lost_mm")
+        check_number(self.reading_period_s, "reading_period_s", positive=True)
+        check_number(self.lost_mm, "lost_mm", positive=True)
 
     @classmethod
     def full(cls, **changes) -> "LocalisationOptions":
@@ -485,13 +472,9 @@ def _check_inputs(maps, grid, odometry, truth_poses, sonar, range_mm, mounts, ma
         raise ParameterError(f"options must be a LocalisationOptions, got {type(options).__name__}")
     if not isinstance(grid, Grid):
         raise ParameterError(f"grid must be a Grid, got {type(grid).__name__}")
-    stack = as_float_array(maps, "maps", ndim=3)
-    if stack.shape[0] == 0:
-        raise MetricInputError("maps must hold at least one map, got shape (0, ...)")
+    stack = as_posterior_stack(maps)
     if stack.shape[1:] != grid.shape:
         raise MetricInputError(f"maps must have the grid's shape (K, {grid.ny}, {grid.nx}), got {stack.shape}")
-    if not np.isfinite(stack).all() or stack.min() < 0.0 or stack.max() > 1.0:
-        raise MetricInputError("maps must be finite posteriors in [0, 1]")
     odo = as_float_array(odometry, "odometry", ndim=2)
     truth = as_float_array(truth_poses, "truth_poses", ndim=2)
     if odo.shape[1:] != (3,) or odo.shape[0] < 2:
@@ -513,7 +496,7 @@ def _check_inputs(maps, grid, odometry, truth_poses, sonar, range_mm, mounts, ma
     ranges = as_float_array(range_mm, "range_mm", ndim=1)
     if ranges.shape != (n,) or not np.isfinite(ranges).all() or ranges.min() < 0:
         raise MetricInputError(f"range_mm must be ({n},) finite ranges >= 0, got shape {ranges.shape}")
-    max_range = _positive(max_range_mm, "max_range_mm")
+    max_range = check_number(max_range_mm, "max_range_mm", positive=True)
     free = None
     if free_mask is not None:
         free = np.asarray(free_mask)

@@ -55,14 +55,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 from ..errors import ParameterError
-from ._validate import MetricInputError, as_float_array, as_truth, check_int, check_threshold
+from ._validate import MetricInputError, as_posterior_stack, as_truth, check_int, check_number, check_threshold
 
 __all__ = [
     "NAVIGATION_COLUMNS",
@@ -115,10 +114,8 @@ class NavigationOptions:
         check_int(self.goals_per_start, "goals_per_start", 1)
         check_int(self.seed, "seed", 0)
         check_threshold(self.threshold)
-        for name in ("robot_radius_mm", "min_distance_mm"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) or value < 0:
-                raise ParameterError(f"{name} must be a finite number >= 0, got {value!r}")
+        check_number(self.robot_radius_mm, "robot_radius_mm")
+        check_number(self.min_distance_mm, "min_distance_mm")
 
     def replace(self, **changes) -> "NavigationOptions":
         return dataclasses.replace(self, **changes)
@@ -376,14 +373,8 @@ def navigation_scores(maps, occupied, observable, resolution_m, options) -> dict
     """
     if not isinstance(options, NavigationOptions):
         raise ParameterError(f"options must be a NavigationOptions, got {type(options).__name__}")
-    if (isinstance(resolution_m, bool) or not isinstance(resolution_m, numbers.Real)
-            or not math.isfinite(resolution_m) or resolution_m <= 0):
-        raise ParameterError(f"resolution_m must be a finite number > 0, got {resolution_m!r}")
-    stack = as_float_array(maps, "maps", ndim=3)
-    if stack.shape[0] == 0:
-        raise MetricInputError("maps must hold at least one map, got shape (0, ...)")
-    if not np.isfinite(stack).all() or stack.min() < 0.0 or stack.max() > 1.0:
-        raise MetricInputError("maps must be finite posteriors in [0, 1]")
+    check_number(resolution_m, "resolution_m", positive=True)
+    stack = as_posterior_stack(maps)
     true_occupied = as_truth(occupied, "occupied")
     seen = as_truth(observable, "observable")
     if true_occupied.shape != stack.shape[1:] or seen.shape != stack.shape[1:]:

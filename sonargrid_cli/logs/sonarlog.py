@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from ..atomic import write_atomically
 from ..errors import InputError
 from ..se2 import check_pose
 from ..yamlfile import check_printable, parse_yaml
@@ -337,25 +338,12 @@ def new_header(robot, source: str, *, used_sonars=None, max_range_mm=None, **ext
 
 
 def write_log(path: str | Path, header: dict, frame: pd.DataFrame) -> None:
-    """Write a whole log atomically (a temporary file renamed into place)."""
-    path = Path(path)
+    """Write a whole log atomically (:func:`~sonargrid_cli.atomic.write_atomically`)."""
     columns = list(frame.columns)
-    _check_columns(columns, path, 0)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="\n") as out:
-            out.write(format_header(header))
-            out.write(",".join(columns) + "\n")
-            for row in frame.itertuples(index=False, name=None):
-                out.write(format_row(row))
-        os.replace(tmp, path)
-    except OSError as exc:
-        if exc.filename is not None:
-            raise
-        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None  # a write names no file
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    _check_columns(columns, Path(path), 0)
+    rows = "".join(format_row(row) for row in frame.itertuples(index=False, name=None))
+    text = format_header(header) + ",".join(columns) + "\n" + rows
+    write_atomically(path, lambda out: out.write(text.encode("utf-8")))
 
 
 class SonarLogWriter:

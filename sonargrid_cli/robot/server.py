@@ -48,7 +48,6 @@ WATCHDOG_S = 2.0
 #: A pause this long within a frame abandons it (the receiver's 100 ms gap limit).
 GAP_S = 0.1
 STEP_S = 0.01
-HEADING_UNITS = arcos.HEADING_UNITS  # per turn
 
 
 @dataclass(frozen=True)
@@ -80,6 +79,18 @@ class Outgoing:
     t_s: float
     readings: tuple[SentReading, ...] = ()
     odometry: tuple[float, float, float] | None = None
+
+
+# the commands that set a limit, always obeyed, and those that move the robot (motors on only)
+_LIMITS = {Command.SETA: Kinematics.set_accel, Command.SETRA: Kinematics.set_rot_accel,
+           Command.SETV: Kinematics.set_max_velocity, Command.SETRV: Kinematics.set_max_rot_velocity}
+_MOTIONS = {
+    Command.VEL: lambda bot, v: bot.kin.set_velocity(v),
+    Command.RVEL: lambda bot, w: bot.kin.set_rot_velocity(w),
+    Command.MOVE: lambda bot, d: bot.kin.move_by(d),
+    Command.HEAD: lambda bot, deg: bot.kin.turn_to(bot._head_target_rad(deg)),
+    Command.DHEAD: lambda bot, deg: bot.kin.turn_by(deg),
+}
 
 
 def _fix_deg(deg: float) -> float:
@@ -160,10 +171,7 @@ class VirtualAmigo:
     # ------------------------------------------------------------ transport events
     def connection_made(self, now: float) -> None:
         """A new client (TCP accept): the handshake starts over."""
-        self.advance(now)
-        self._to_waiting()
-        self.receiver.reset()
-        self._last_rx = None
+        self.connection_lost(now)
 
     def connection_lost(self, now: float) -> None:
         """The client went away: as CLOSE."""
@@ -240,31 +248,13 @@ class VirtualAmigo:
             self.motors = bool(cmd.argument)
             if not self.motors:
                 self.kin.stop()
-        elif n == Command.SETA and isinstance(cmd.argument, int):
-            self.kin.set_accel(cmd.argument)
-        elif n == Command.SETRA and isinstance(cmd.argument, int):
-            self.kin.set_rot_accel(cmd.argument)
-        elif n == Command.SETV and isinstance(cmd.argument, int):
-            self.kin.set_max_velocity(cmd.argument)
-        elif n == Command.SETRV and isinstance(cmd.argument, int):
-            self.kin.set_max_rot_velocity(cmd.argument)
+        elif n in _LIMITS and isinstance(cmd.argument, int):
+            _LIMITS[n](self.kin, cmd.argument)
         elif n == Command.SETO:
             self.kin.reset_odometry()
-        elif n == Command.VEL and isinstance(cmd.argument, int):
-            if self.motors:
-                self.kin.set_velocity(cmd.argument)
-        elif n == Command.RVEL and isinstance(cmd.argument, int):
-            if self.motors:
-                self.kin.set_rot_velocity(cmd.argument)
-        elif n == Command.MOVE and isinstance(cmd.argument, int):
-            if self.motors:
-                self.kin.move_by(cmd.argument)
-        elif n == Command.HEAD and isinstance(cmd.argument, int):
-            if self.motors:
-                self.kin.turn_to(self._head_target_rad(cmd.argument))
-        elif n == Command.DHEAD and isinstance(cmd.argument, int):
-            if self.motors:
-                self.kin.turn_by(cmd.argument)
+        elif n in _MOTIONS and isinstance(cmd.argument, int):
+            if self.motors:  # motion only with the motors enabled
+                _MOTIONS[n](self, cmd.argument)
         elif n == Command.STOP:
             self.kin.stop()
         elif n == Command.ESTOP:
@@ -338,9 +328,8 @@ class VirtualAmigo:
         3 deg.
         """
         now = self._units(self.kin.odo_th_rad)
-        wrapped_now = (now + HEADING_UNITS / 2) % HEADING_UNITS - HEADING_UNITS / 2
         goal = self._units(math.radians(head_deg))
-        turn = (goal - wrapped_now + HEADING_UNITS / 2) % HEADING_UNITS - HEADING_UNITS / 2
+        turn = arcos.unwrap_heading_delta(goal - arcos.unwrap_heading_delta(now))
         return self.kin.odo_th_rad + turn * self.angle_conv
 
     # ------------------------------------------------------------ sonar and SIPs
@@ -369,8 +358,7 @@ class VirtualAmigo:
         k = self.kin
         x_raw = int(round(k.odo_x_mm / self.dist_conv)) & 0x7FFF
         y_raw = int(round(k.odo_y_mm / self.dist_conv)) & 0x7FFF
-        th_units = int(round(self._units(k.odo_th_rad)))
-        th_raw = (th_units + HEADING_UNITS // 2) % HEADING_UNITS - HEADING_UNITS // 2
+        th_raw = arcos.unwrap_heading_delta(int(round(self._units(k.odo_th_rad))))
         w_rad = math.radians(k.w)
         left = (k.v - w_rad / self.diff_conv) / self.vel_conv
         right = (k.v + w_rad / self.diff_conv) / self.vel_conv
@@ -384,8 +372,7 @@ class VirtualAmigo:
         flags = (0x01 if self.motors else 0) | (0x02 if self.sonar_on else 0)
         control = 0
         if k.head_target_rad is not None:
-            control = (int(round(self._units(k.head_target_rad))) + HEADING_UNITS // 2) % HEADING_UNITS \
-                - HEADING_UNITS // 2
+            control = arcos.unwrap_heading_delta(int(round(self._units(k.head_target_rad))))
         readings = tuple(self.pending)
         self.pending.clear()
         sip = Sip(

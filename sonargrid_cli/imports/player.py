@@ -35,7 +35,7 @@ import pandas as pd
 from ..errors import InputError
 from ..logs import new_header
 from ..se2 import compose, wrap_deg
-from .poses import log_rows, poses_at, to_start_frame
+from .poses import log_rows, poses_at, start_odometry, to_start_frame
 
 DATA, REPLY = 1, 4
 SONARS = ("sonar", "ranger")
@@ -272,7 +272,6 @@ def import_player(path: str | Path, robot, position: str | None = None, sonar: s
         logfile=str(path), player_version=version, position_device=odometry.name, sonar_device=ranges.name,
         mounts_from=(f"log line {ranges.geometry_line}" if ranges.mounts is not None else f"robot {robot.name}"),
         pose_lookup=pose_lookup,
-        start_odometry=[round(float(poses[0, 0]) * 1000.0, 1), round(float(poses[0, 1]) * 1000.0, 1),
-                        round(math.degrees(float(poses[0, 2])), 3)],
+        start_odometry=start_odometry(poses[0]),
     )
     return header, frame

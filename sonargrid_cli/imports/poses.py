@@ -5,6 +5,8 @@ Pure functions over arrays; the importers read their sources and call these.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pandas as pd
 
@@ -67,6 +69,12 @@ def poses_at(t_pose: np.ndarray, poses: np.ndarray, t: np.ndarray, lookup: str =
         out = np.column_stack((poses[index, 0], poses[index, 1], theta[index]))
     out[t < t_pose[0]] = np.nan
     return out
+
+
+def start_odometry(pose) -> list[float]:
+    """A first pose (x_m, y_m, th_rad) as the header's ``start_odometry``: mm (0.1), mm, degrees (0.001)."""
+    x, y, th = (float(v) for v in pose)
+    return [round(x * 1000.0, 1), round(y * 1000.0, 1), round(math.degrees(th), 3)]
 
 
 def log_rows(t_s: np.ndarray, poses_m: np.ndarray, sonar: np.ndarray, range_mm: np.ndarray,

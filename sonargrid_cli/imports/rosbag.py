@@ -26,7 +26,7 @@ import pandas as pd
 
 from ..errors import InputError, ParameterError
 from ..logs import RobotProfile, new_header
-from .poses import POSE_LOOKUPS, log_rows, poses_at, to_start_frame
+from .poses import POSE_LOOKUPS, log_rows, poses_at, start_odometry, to_start_frame
 
 DEFAULT_POSE_TOPIC = "/RosAria/pose"
 DEFAULT_SONAR_TOPIC = "/RosAria/sonar"
@@ -301,8 +301,7 @@ def import_rosbag(bag: str | Path, robot: RobotProfile,
         sonar_topics=list(sonar_topics),
         stamps=rows["stamps"],
         pose_lookup=options.pose_lookup,
-        start_odometry=[round(float(start[0]) * 1000.0, 1), round(float(start[1]) * 1000.0, 1),
-                        round(math.degrees(float(start[2])), 3)],
+        start_odometry=start_odometry(start),
     )
     if options.changed_only:
         header["changed_only"] = True

@@ -20,7 +20,7 @@ import pandas as pd
 from ..errors import InputError
 from ..logs import new_header
 from ..yamlfile import read_text_bounded
-from .poses import log_rows, poses_at, to_start_frame
+from .poses import log_rows, poses_at, start_odometry, to_start_frame
 from .table_spec import TableFile, TableSpec, load_table_spec
 
 MAX_TABLE_BYTES = 512 * 1024 * 1024
@@ -222,8 +222,7 @@ def import_table(spec_path: str | Path | TableSpec) -> tuple[dict, pd.DataFrame]
         robot, "table", used_sonars=spec.sonar_columns,
         spec=str(spec.path), poses_file=str(spec.poses.path), ranges_file=str(spec.ranges.path),
         pose_lookup=spec.pose_lookup,
-        start_odometry=[round(float(poses[0, 0]) * 1000.0, 1), round(float(poses[0, 1]) * 1000.0, 1),
-                        round(float(np.degrees(poses[0, 2])), 3)],
+        start_odometry=start_odometry(poses[0]),
     )
     return header, frame
 

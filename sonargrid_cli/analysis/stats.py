@@ -190,7 +190,7 @@ def place_readings(log: SonarLog, world, start_pose=None) -> Placement:
     the header's ``start_pose``).
     """
     from ..se2 import out_of_frame
-    from ..sim.sonar import build_scene
+    from ..sim.sonar import build_scene, first_hit
 
     if start_pose is None:
         start_pose = log.header.get("start_pose")
@@ -211,20 +211,10 @@ def place_readings(log: SonarLog, world, start_pose=None) -> Placement:
     dist = np.full(len(f), np.inf)
     if len(scene.length) == 0 or len(f) == 0:
         return Placement(incidence, dist)
-    e = scene.p1 - scene.p0  # (W, 2)
     for lo in range(0, len(f), 4096):
         S = np.stack([sx[lo:lo + 4096], sy[lo:lo + 4096]], axis=1)
         d = np.stack([np.cos(heading[lo:lo + 4096]), np.sin(heading[lo:lo + 4096])], axis=1)
-        w = scene.p0[None] - S[:, None, :]
-        den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
-        ok = np.abs(den) > 1e-12
-        den = np.where(ok, den, 1.0)
-        t = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / den
-        u = (w[..., 0] * d[:, None, 1] - w[..., 1] * d[:, None, 0]) / den
-        hit = ok & (t > 1e-9) & (u >= 0) & (u <= 1)
-        t = np.where(hit, t, np.inf)
-        k = np.argmin(t, axis=1)
-        best = t[np.arange(len(S)), k]
+        best, k = first_hit(S, d, scene)
         cos = np.abs(d[:, 0] * scene.normal[k, 0] + d[:, 1] * scene.normal[k, 1])
         found = np.isfinite(best)
         incidence[lo:lo + len(S)] = np.where(found, np.degrees(np.arccos(np.clip(cos, 0, 1))), np.nan)

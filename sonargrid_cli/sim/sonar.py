@@ -169,6 +169,22 @@ def blocked(p, q, scene: Scene, eps: float = 1e-7) -> np.ndarray:
     return hit.any(axis=1)
 
 
+def first_hit(S, d, scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Along each ray ``S + t d`` (t > 0, ``d`` a unit vector, both (..., 2)): the distance to the
+    first wall it meets (inf: none) and that wall's index (0 where none), shapes (...)."""
+    e = scene.p1 - scene.p0
+    w = scene.p0 - S[..., None, :]
+    dd = d[..., None, :]
+    den = _cross(dd, e)
+    ok = np.abs(den) > 1e-12
+    den = np.where(ok, den, 1.0)
+    t = _cross(w, e) / den
+    u = _cross(w, dd) / den
+    t = np.where(ok & (t > 1e-9) & (u >= 0) & (u <= 1), t, np.inf)
+    first = np.argmin(t, axis=-1)
+    return np.take_along_axis(t, first[..., None], axis=-1)[..., 0], first
+
+
 # ---------------------------------------------------------------- candidates
 # Each returns (kind, r, margin_without_noise, valid, legs) over (F, K) candidates;
 # legs are (start, end) point arrays to test for occlusion.
@@ -343,18 +359,7 @@ def _diffuse(S, U, sc, prm, beam, phi):
     heading = np.arctan2(U[:, 1], U[:, 0])
     ang = heading[:, None] + phi[None]
     d = np.stack([np.cos(ang), np.sin(ang)], axis=-1)  # (F, R, 2)
-    e = (sc.p1 - sc.p0)[None, None]
-    w = sc.p0[None, None] - S[:, None, None, :]
-    dd = d[:, :, None, :]
-    den = _cross(dd, e)
-    ok = np.abs(den) > 1e-12
-    den = np.where(ok, den, 1.0)
-    t = _cross(w, e) / den
-    u = _cross(w, dd) / den
-    hit = ok & (t > 1e-9) & (u >= 0) & (u <= 1)
-    t = np.where(hit, t, np.inf)
-    first = np.argmin(t, axis=2)
-    r = np.take_along_axis(t, first[..., None], axis=2)[..., 0]
+    r, first = first_hit(S[:, None, :], d, sc)
     sd = sc.diffuse_db[first]
     valid = np.isfinite(r) & np.isfinite(sd)
     r = np.where(valid, r, 1.0)

@@ -169,10 +169,8 @@ def checksum(payload: bytes) -> int:
     '0x1d'
     """
     payload = bytes(payload)
-    total = 0
     n_even = len(payload) - len(payload) % 2
-    for i in range(0, n_even, 2):
-        total = (total + ((payload[i] << 8) | payload[i + 1])) & 0xFFFF
+    total = sum(int.from_bytes(payload[i:i + 2], "big") for i in range(0, n_even, 2)) & 0xFFFF
     if len(payload) % 2:
         total ^= payload[-1]
     return total
@@ -244,6 +242,11 @@ def parse_frame(raw: bytes) -> Packet:
     if want != got:
         raise FrameError(f"bad checksum: frame says {want:#06x}, bytes give {got:#06x}")
     return Packet(payload[0], payload[1:])
+
+
+def as_packet(packet: Packet | bytes) -> Packet:
+    """``packet`` itself, or the :class:`Packet` of a frame (checked by :func:`parse_frame`)."""
+    return packet if isinstance(packet, Packet) else parse_frame(packet)
 
 
 def _as_int(value, what: str) -> int:
@@ -322,8 +325,7 @@ def decode_command(packet: Packet | bytes) -> CommandPacket:
     DecodeError
         The argument is malformed (unknown tag, too few bytes, bytes left over).
     """
-    if not isinstance(packet, Packet):
-        packet = parse_frame(packet)
+    packet = as_packet(packet)
     data = packet.data
     if not data:
         return CommandPacket(packet.id, None)

@@ -12,7 +12,7 @@ import struct
 from dataclasses import dataclass, make_dataclass
 
 from .errors import DecodeError, ParameterError
-from .packet import MAX_PACKET_BYTES, Packet, frame, parse_frame
+from .packet import MAX_PACKET_BYTES, Packet, as_packet, frame
 
 __all__ = [
     "SIP_STOPPED",
@@ -39,10 +39,6 @@ CONFIG_ID = 0x20
 
 # struct codes of the field kinds used in the layouts below (all little-endian)
 _KINDS = {"u8": "<B", "i8": "<b", "u16": "<H", "i16": "<h", "u32": "<I"}
-
-
-def _as_packet(packet: Packet | bytes) -> Packet:
-    return packet if isinstance(packet, Packet) else parse_frame(packet)
 
 
 def _pack(kind: str, value: int, name: str) -> bytes:
@@ -135,7 +131,7 @@ def decode_sync2_reply(packet: Packet | bytes) -> Sync2Reply:
     DecodeError
         The packet ID is not 2.
     """
-    packet = _as_packet(packet)
+    packet = as_packet(packet)
     if packet.id != SYNC2_ID:
         raise DecodeError(f"a SYNC2 reply has ID 2, got {packet.id:#04x}")
     data, pos, out = packet.data, 0, []
@@ -357,7 +353,7 @@ def decode_sip(packet: Packet | bytes) -> Sip:
     x and y are masked to 15 bits as ARIA does; integrate them as deltas
     (:class:`~sonargrid_cli.arcos.odometry.OdometryIntegrator`).
     """
-    packet = _as_packet(packet)
+    packet = as_packet(packet)
     if not is_sip(packet):
         raise DecodeError(f"a SIP has ID 0x32 or 0x33, got {packet.id:#04x}")
     data = packet.data
@@ -555,7 +551,7 @@ def decode_config(packet: Packet | bytes) -> ConfigPacket:
     DecodeError
         The packet ID is not 0x20.
     """
-    packet = _as_packet(packet)
+    packet = as_packet(packet)
     if packet.id != CONFIG_ID:
         raise DecodeError(f"a CONFIGpac has ID 0x20, got {packet.id:#04x}")
     return ConfigPacket(**_read_fields(packet.data, 0, _CONFIG_LAYOUT)[0])

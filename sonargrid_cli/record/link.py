@@ -180,8 +180,7 @@ class Handshake:
             self.sent_at = now
             return [self._SYNC[self.step]()]
         if packet.id in (0, 1, 2):  # the wrong step: start over
-            self.step, self.sent_at = 0, now
-            return [arcos.sync0()]
+            return self.start(now)
         return []  # other packets (a late CONFIGpac...) are not handshake replies
 
     def tick(self, now: float) -> list[bytes]:

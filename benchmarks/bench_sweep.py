@@ -163,10 +163,15 @@ def main() -> None:
         print(f"full sweep, {jobs} {backend} worker(s): {outcome.n_done} points ({2 * outcome.n_done} maps + "
               f"measures) in {outcome.wall_s:.2f} s wall, {outcome.n_failed} failed; "
               f"peak memory {memory.peak_mib:.0f} MiB (PSS of this process and its workers); "
-              f"{slow * 1e3 * 2 * outcome.n_done / (outcome.wall_s * 1e3):.0f}x the reference")
+              f"{slow * 1e3 * 2 * outcome.n_done / (outcome.wall_s * 1e3):.0f}x the reference"
+              + (TARGET_WARM if (backend, jobs) == ("threads", 2) else ""))
     cold_sweep(args.config)
     if not args.skip_dask:
         dask_sweep(config, walls["loky", 2], walls["threads", 2])
+
+
+#: Issue 18's target for the warm paper sweep on 2 threads, printed beside the figure.
+TARGET_WARM = " (issue 18's target: at most 3 s warm, 4.5 s with the task-truth columns, which this sweep has)"
 
 
 def cold_sweep(config_path: str) -> None:
@@ -180,7 +185,7 @@ def cold_sweep(config_path: str) -> None:
         wall = time.perf_counter() - t0
     status = "ok" if done.returncode == 0 else f"exit {done.returncode}: {done.stderr.strip()[-200:]}"
     print(f"cold sweep (new process, empty numba cache, 2 workers): {wall:.1f} s wall, from the command "
-          f"to its exit ({status})")
+          f"to its exit ({status}; issue 18's target: at most 6 s)")
 
 
 def dask_sweep(config, loky_wall_s: float, threads_wall_s: float) -> None:
@@ -225,7 +230,7 @@ def dask_sweep(config, loky_wall_s: float, threads_wall_s: float) -> None:
               f"{outcome.wall_s - loky_wall_s:+.1f} s ({(outcome.wall_s / loky_wall_s - 1) * 100:+.0f}%, "
               f"{(outcome.wall_s - loky_wall_s) / max(tasks, 1) * 1e3:+.0f} ms per task of up to 32 points), "
               f"against 2 threads {outcome.wall_s - threads_wall_s:+.1f} s "
-              f"({(outcome.wall_s / threads_wall_s - 1) * 100:+.0f}%)")
+              f"({(outcome.wall_s / threads_wall_s - 1) * 100:+.0f}%; issue 18's target for a study: at most +15%)")
     finally:
         for proc in reversed(procs):
             proc.terminate()

@@ -23,6 +23,8 @@ import re
 import sys
 from pathlib import Path
 
+from .user_cache import user_cache_dir
+
 PACKAGE_DIR = Path(__file__).resolve().parent
 _USES_NUMBA = re.compile(rb"^\s*(?:from numba\b|import numba\b)", re.MULTILINE)
 
@@ -48,8 +50,7 @@ def sources_digest(extra: tuple[Path, ...] = ()) -> str:
 
 
 def cache_dir() -> Path:
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "sonargrid" / f"numba-{sources_digest()}"
+    return user_cache_dir() / f"numba-{sources_digest()}"
 
 
 def vector_features(host_features: str) -> str | None:

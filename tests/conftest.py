@@ -48,3 +48,14 @@ def cli():
 def expect_error():
     """``expect_error(result, *words, code=1)``: see ``one_line_error``."""
     return one_line_error
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _figure_cache_of_the_session(tmp_path_factory):
+    """Reports drawn by the tests keep their model figures in a cache of the session's own, never the
+    user's (``report.figure_cache``); the processes the tests start inherit it."""
+    from sonargrid_cli.report.figure_cache import ENV_VAR
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv(ENV_VAR, str(tmp_path_factory.mktemp("figure-cache")))
+        yield

@@ -126,6 +126,26 @@ def test_every_section_and_figure(reported):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("cache", ["kept", "unwritable"])
+def test_the_model_figures_from_the_cache_or_without_one_make_the_same_report(reported, tmp_path, monkeypatch,
+                                                                              cache):
+    """The fixture's report kept the model figures in the session's cache (``conftest``): copied from
+    there, or drawn again where no cache can be written, the report is the same to the byte."""
+    from sonargrid_cli.report import figure_cache
+
+    d, out, _, _ = reported
+    if cache == "unwritable":
+        (tmp_path / "file").write_text("not a directory")
+        monkeypatch.setenv(figure_cache.ENV_VAR, str(tmp_path / "file" / "cache"))
+    again = build_report(d / "run", tmp_path / "again")
+    models = FIGURES[:4]
+    assert again.cached_figures == (tuple(models) if cache == "kept" else ())
+    assert set(again.figure_seconds).isdisjoint(models) == (cache == "kept")
+    for name in ("index.html", "summary.json", "summary.md", *[f"figures/{f}.png" for f in FIGURES]):
+        assert (tmp_path / "again" / name).read_bytes() == (out / name).read_bytes(), name
+
+
+@pytest.mark.slow
 def test_summary_numbers_equal_our_own(reported):
     _, _, summary, frame = reported
     check_numbers(summary, frame)

@@ -21,7 +21,7 @@ import yaml
 
 from ..errors import InputError, ParameterError, SonargridError
 from ..metrics import map_score, split_truth
-from . import figures_models, figures_sweep
+from . import figure_cache, figures_models, figures_sweep
 from .drawing import Drawer
 from .timing import timed
 from .document import Document, Figure, Pre, Section, Table, Text
@@ -54,6 +54,7 @@ class ReportOutcome:
     #: wall and CPU seconds of each phase of this process, and of each figure where it was drawn (``timing``)
     seconds: dict = dataclasses.field(default_factory=dict)
     figure_seconds: dict = dataclasses.field(default_factory=dict)
+    cached_figures: tuple[str, ...] = ()  # the figures copied from the figure cache (``figure_cache``)
 
 
 def _clean(value):
@@ -129,6 +130,7 @@ class _Builder:
         self.summary: dict = {}
         self.notes: list[str] = []
         self.seconds: dict[str, tuple[float, float]] = {}  # per phase (``timing``)
+        self.cached_figures: list[str] = []  # copied from the figure cache, not drawn
 
     def fig(self, name: str) -> Path:
         return self.fig_dir / f"{name}.png"
@@ -136,6 +138,13 @@ class _Builder:
     def draw(self, fn, *args, name: str, **kwargs) -> Path:
         """Figure ``name``, drawn by ``fn`` (in a worker process where there are some: ``drawing``)."""
         return self.drawer.draw(fn, *args, path=self.fig(name), **kwargs)
+
+    def model_figure(self, figure: figures_models.ModelFigure) -> Path:
+        """A figure that is the same for every run: copied from the figure cache, else drawn and kept there."""
+        path = self.fig(figure.name)
+        if figure_cache.copy_or_draw(figure, path, self.drawer.draw):
+            self.cached_figures.append(figure.name)
+        return path
 
     def map_or_note(self, section: Section, what: str, get):
         """A map from ``get()``, or None with a note in the section when it cannot be had."""
@@ -157,19 +166,19 @@ class _Builder:
         s = Section("models", "1. The sensor models")
         s.add(Text("Lengths are in grid cells (the paper's units), angles in degrees; red is occupied "
                    "(P(s|O) > 0.5), blue empty, white unknown (0.5)."))
-        s.add(Figure(self.draw(figures_models.figure2, figures_models.figure2_views(), name="fig2_standard_model"),
+        s.add(Figure(self.model_figure(figures_models.FIGURE2),
                      "Figure 2: Murphy's standard model (eqs. 1-4) for one reading, as a 2D image (left) and a 3D "
                      "surface (right). Note the red cells at the outer corners of the empty Region 2 and the blue "
                      "cells at the corners of Region 1: the discrepancies the paper criticises."))
-        s.add(Figure(self.draw(figures_models.figure3, name="fig3_standard_axis"),
+        s.add(Figure(self.model_figure(figures_models.FIGURE3),
                      "Figure 3: the standard model along its acoustic axis (alpha = 0) for s = 5, Max_occupied = "
                      "0.9, tolerance ±0.5. Region 1 is highest at its near edge, not at the echo, and Region 2 "
                      "starts at exactly 0, so a cell seen empty once can never be updated again."))
-        s.add(Figure(self.draw(figures_models.figure5, figures_models.figure5_views(), name="fig5_proposed_model"),
+        s.add(Figure(self.model_figure(figures_models.FIGURE5),
                      "Figure 5: the proposed parameterised model at s = 7.5 cells with the Figure 6 parameters, "
                      "2D (left) and 3D (right): the peak is at the echo, Region 2 stays below 0.5 and Region 1 "
                      "above it everywhere in the cone."))
-        s.add(Figure(self.draw(figures_models.proposed_profiles, name="proposed_profiles"),
+        s.add(Figure(self.model_figure(figures_models.PROFILES),
                      "The proposed model's parameters: along the axis (left) P1 is the lowest value at r = 0, P2 "
                      "the margin between known and unknown (0.5 ± P2), P3 the half-width of Region 1 and P4 the "
                      "peak at r = s; across the cone (right) the value falls linearly to 0.5 at alpha = P5."))
@@ -607,7 +616,8 @@ class _Builder:
             index = self.out / "index.html"
             index.write_text(render_html(doc), encoding="utf-8")
         return ReportOutcome(self.out, index, figures, run.complete, run.status, summary,
-                             tuple(self.all_run.warnings), self.seconds, dict(self.drawer.seconds))
+                             tuple(self.all_run.warnings), self.seconds, dict(self.drawer.seconds),
+                             tuple(self.cached_figures))
 
 
 def _changed_inputs(run: Run) -> list[str]:

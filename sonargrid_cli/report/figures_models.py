@@ -3,13 +3,15 @@
 Each function draws one figure to a PNG and returns its path. Lengths are in grid
 cells (the paper's "units"), angles in degrees; red is occupied, blue empty. Layouts
 are fixed in inches (:func:`~sonargrid_cli.render.figure.place_axes`), not found by a
-layout pass over the text.
+layout pass over the text. No figure here depends on a run: each :class:`ModelFigure` says
+what it is drawn from, for the figure cache (:mod:`.figure_cache`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -175,3 +177,22 @@ def proposed_profiles(path: Path) -> Path:
                  f"P5 = {m.p5:g}", fontsize=11)
     place_axes(fig, left=0.7, right=0.2, bottom=0.6, top=0.75, wspace=1.3)  # the gap holds "0.5 + P2"
     return save_figure(fig, path, tight_layout=False)
+
+
+@dataclass(frozen=True)
+class ModelFigure:
+    """One model figure: its file's name, ``draw(*args(), path=)``, and ``inputs``, the values it
+    shows (with the code, they decide its pixels). ``args`` is called only when the figure is
+    drawn, in the report's process (Figures 2 and 5's planes need the compiled models)."""
+
+    name: str
+    draw: Callable
+    args: Callable[[], tuple]
+    inputs: tuple
+
+
+FIGURE2 = ModelFigure("fig2_standard_model", figure2, lambda: (figure2_views(),), (FIG2_MODEL, FIG2_READING))
+FIGURE3 = ModelFigure("fig3_standard_axis", figure3, tuple, (FIG2_MODEL, FIG2_READING))
+FIGURE5 = ModelFigure("fig5_proposed_model", figure5, lambda: (figure5_views(),), (FIG5_MODEL, FIG5_READING))
+PROFILES = ModelFigure("proposed_profiles", proposed_profiles, tuple, (FIG5_MODEL, FIG5_READING))
+MODEL_FIGURES = (FIGURE2, FIGURE3, FIGURE5, PROFILES)

@@ -106,9 +106,20 @@ def map_log(log: SonarLog, model, grid: Grid, max_range_policy: str = "drop", fu
     return MapRun(model, table, rules.get(fusion).build(table, model, **options))
 
 
-def remap(run: MapRun, model, fusion: str = "bayes", **options) -> MapRun:
-    """The map :func:`map_log` builds of ``run``'s log under another model of the same
-    :func:`map_extent`, from ``run``'s table (the same table: not built twice)."""
-    if map_extent(model, fusion) != map_extent(run.model):
-        raise ValueError(f"{model} needs a table of extent {map_extent(model, fusion)}, not {map_extent(run.model)}")
-    return MapRun(model, run.table, rules.get(fusion).build(run.table, model, **options))
+def serves(table: GeometryTable, model, fusion: str = "bayes") -> bool:
+    """Whether ``table`` holds every row a map of ``model`` under ``fusion`` walks (its
+    :func:`map_extent` or wider)."""
+    cone, region1 = map_extent(model, fusion)
+    return cone <= table.max_cone_deg and region1 <= table.max_region1
+
+
+def map_table(table: GeometryTable, model, fusion: str = "bayes", **options) -> MapRun:
+    """The map :func:`map_log` builds of ``table``'s log under ``model``, from ``table``, which may be
+    wider than ``model`` needs (a sweep's): each reading's rows are in order of alpha and the walk
+    stops at the model's cone and reach, so it walks the rows of a table of the model's own extent,
+    in their order, and gives the same map to the bit. A table that does not :func:`serve <serves>`
+    ``model`` is refused."""
+    if not serves(table, model, fusion):
+        raise ValueError(f"{model} needs a table of extent {map_extent(model, fusion)}, wider than "
+                         f"({table.max_cone_deg:g}, {table.max_region1:g})")
+    return MapRun(model, table, rules.get(fusion).build(table, model, **options))

@@ -312,11 +312,13 @@ def test_map_sets_a_rules_numeric_option_and_refuses_a_wrong_value(tmp_path):
         one_line_error(bad, words, code=2)
 
 
-def test_a_model_of_the_same_extent_is_mapped_from_the_same_table(tmp_path):
-    """Figure 6's two models share an extent (beta = P5, tolerance = P3): ``remap`` walks the first
-    map's table and gives the map ``map_log`` builds with a table of its own; another extent is refused."""
+def test_a_table_that_serves_a_model_gives_the_map_of_its_own_table(tmp_path):
+    """Figure 6's maps walk log a's table, which is a sweep's (wider than theirs), or a table of the
+    same extent: ``map_table`` gives the map ``map_log`` builds with a table of the model's own
+    extent, to the bit; a table narrower than the model is refused."""
+    from sonargrid_cli.geometry import build_table, sensor_readings
     from sonargrid_cli.logs import read_log
-    from sonargrid_cli.mapping import grid_for_log, map_log, remap
+    from sonargrid_cli.mapping import grid_for_log, map_log, map_table, serves
 
     from .synthetic import room_log
 
@@ -326,8 +328,14 @@ def test_a_model_of_the_same_extent_is_mapped_from_the_same_table(tmp_path):
     standard = StandardModel(beta=15.0, tolerance=1.0, max_occupied=0.98, max_range=50.0)
     proposed = ParameterizedModel(p1=0.02, p2=0.15, p3=1.0, p4=0.98, p5=15.0)
     first = map_log(log, standard, grid)
-    shared = remap(first, proposed)
-    assert shared.table is first.table
-    np.testing.assert_array_equal(shared.posterior, map_log(log, proposed, grid).posterior)
+    wide = build_table(sensor_readings(log), grid, 40.0, 1.5)  # a sweep's widest P5 and P3
+    for model in (standard, proposed):
+        own = map_log(log, model, grid).posterior
+        for table in (first.table, wide):
+            shared = map_table(table, model)
+            assert shared.table is table
+            np.testing.assert_array_equal(shared.posterior, own)
+    wider = ParameterizedModel(p1=0.02, p2=0.15, p3=1.0, p4=0.98, p5=25.0)
+    assert serves(wide, wider) and not serves(first.table, wider)
     with pytest.raises(ValueError, match="extent"):
-        remap(first, ParameterizedModel(p1=0.02, p2=0.15, p3=1.0, p4=0.98, p5=25.0))
+        map_table(first.table, wider)

@@ -301,6 +301,27 @@ def test_incomplete_run_with_a_failed_point(reported, tmp_path):
     assert result.exit_code == 0 and "warning: the run is interrupted" in result.stderr
 
 
+@pytest.mark.parametrize("cone", [40.0, 6.0])
+def test_figure6_maps_walk_log_as_table_when_it_serves_them(tmp_path, cone):
+    """Figure 6's two maps come from log a's table (the other maps'), or, where the sweep's cones are
+    all narrower than Figure 6's, from one table of their own: the maps of ``map_log`` either way."""
+    from sonargrid_cli.geometry import build_table, sensor_readings
+    from sonargrid_cli.logs import read_log
+    from sonargrid_cli.mapping import grid_for_log, map_log
+    from sonargrid_cli.models import ParameterizedModel, StandardModel
+
+    room_log(tmp_path / "a.sonarlog", 30, seed=1)
+    log = read_log(tmp_path / "a.sonarlog")
+    grid = grid_for_log(log, 0.1)
+    table_a = build_table(sensor_readings(log), grid, cone, 1.5)
+    source = SimpleNamespace(table=lambda: table_a, config=lambda: SimpleNamespace(max_range_policy="drop"))
+    models = (StandardModel(beta=15.0, tolerance=1.0, max_occupied=0.98, max_range=50.0),
+              ParameterizedModel(**build.FIG6_PROPOSED))
+    maps = build._Builder.figure6_maps(SimpleNamespace(source=source), log, grid, models)
+    for model, got in zip(models, maps):
+        np.testing.assert_array_equal(got, map_log(log, model, grid).posterior)
+
+
 @pytest.mark.parametrize("make", ["missing", "empty", "file"])
 def test_not_a_run_is_one_clear_line(tmp_path, make):
     target = tmp_path / "x"

@@ -188,17 +188,13 @@ class _Builder:
     def compare_section(self) -> Section:
         s = Section("compare", "2. Standard against proposed (Figure 6)")
         try:
-            from ..mapping import map_extent, map_log, model_for_log, remap
+            from ..mapping import model_for_log
 
-            cfg = self.source.config()
             grid = self.source.grid()
             log = self.source.frame().logs["a"]
             std_model = model_for_log("standard", FIG6_STANDARD, log, grid.resolution)
             prop_model = model_for_log("proposed", FIG6_PROPOSED, log, grid.resolution)
-            std_run = map_log(log, std_model, grid, cfg.max_range_policy)
-            prop = (remap(std_run, prop_model) if map_extent(prop_model) == map_extent(std_model)  # beta = P5,
-                    else map_log(log, prop_model, grid, cfg.max_range_policy)).posterior  # tolerance = P3: one table
-            std = std_run.posterior
+            std, prop = self.figure6_maps(log, grid, (std_model, prop_model))
         except SonargridError as exc:
             s.add(Text(f"Figure 6 could not be built from the logs: {exc}", "warning"))
             return s
@@ -231,6 +227,19 @@ class _Builder:
                           ", unlike the paper's judgement by eye.")))
         self.summary["figure6"] = facts
         return s
+
+    def figure6_maps(self, log, grid, models) -> list[np.ndarray]:
+        """The maps of log a under ``models`` from one table: log a's, which every other map walks,
+        where it serves them (the same maps as tables of their own extent), else one of their widest
+        extent."""
+        from ..geometry import build_table, sensor_readings
+        from ..mapping import map_extent, map_table, serves
+
+        table = self.source.table()
+        if table.grid != grid or not all(serves(table, m) for m in models):  # a sweep narrower than Figure 6
+            cone, region1 = (max(extents) for extents in zip(*(map_extent(m) for m in models)))
+            table = build_table(sensor_readings(log), grid, cone, region1, self.source.config().max_range_policy)
+        return [map_table(table, m).posterior for m in models]
 
     @_timed
     def vsdns_section(self, tables: dict | None) -> Section:

@@ -257,6 +257,11 @@ class _Builder:
         s.add(Table("Figure 7's bin table: each bin's VSDNS interval and how many parameter sets fall in it.",
                     ("bin", "from", "to", "sets"),
                     tuple((r["bin"], r["from"], r["to"], r["count"]) for r in tables["histogram"])))
+        # the tendencies' figure needs no map: asked for before Figure 8's maps, it is drawn while they are built
+        rows_t = tendencies(run, "vsdns", [r["point"] for r in tables["table2"]])
+        self.summary["tendencies"] = rows_t
+        tendencies_png = (self.draw(figures_sweep.tendencies_figure, run.results, rows_t, tables["lowest_bin"]["to"],
+                                    name="vsdns_tendencies") if rows_t else None)
         model_note = ("P1 = 1 - P4 is tied in the sweep; P3 is the half-width of Region 1 (the paper's Table 1 "
                       "lists 2·P3). " if run.model == "proposed" else
                       "This is a standard-model sweep: the optimum is over its own parameters. ")
@@ -291,13 +296,8 @@ class _Builder:
                          "Figure 8: the maps of Table 1's three choices: (d) the mean of the lowest bin's sets, (e) "
                          "the set with the minimum VSDNS, (f) the set nearest the mean VSDNS (the paper's "
                          "sub-figure letters)."))
-        # tendencies
-        lowest = [r["point"] for r in tables["table2"]]
-        rows_t = tendencies(run, "vsdns", lowest)
-        self.summary["tendencies"] = rows_t
         if rows_t:
-            s.add(Figure(self.draw(figures_sweep.tendencies_figure, run.results, rows_t, tables["lowest_bin"]["to"],
-                                   name="vsdns_tendencies"),
+            s.add(Figure(tendencies_png,
                          "The stability test: VSDNS of every set (grey dots) against each swept parameter, with the "
                          "mean (blue) and minimum (red) at each value; the dotted line is the top of the lowest bin."))
             s.add(Text("Tendencies: " + tendency_sentence(rows_t)))
@@ -596,8 +596,11 @@ class _Builder:
             self.summary["reproduction"] = [
                 {"caption": b.caption, "columns": list(b.columns), "rows": [list(r) for r in b.rows]}
                 if isinstance(b, Table) else {"text": b.text} for b in reproduced.blocks]
-        doc.sections = [self.models_section(), self.compare_section(), self.vsdns_section(tables),
-                        *([reproduced] if reproduced is not None else []),
+        # computed in this order, shown in the page's: Section 3 asks for two figures that need no map
+        # before it builds the first maps (numba loading its kernels, log a's table: about a second of
+        # CPU), so the drawing workers are busy meanwhile
+        models, vsdns = self.models_section(), self.vsdns_section(tables)
+        doc.sections = [models, self.compare_section(), vsdns, *([reproduced] if reproduced is not None else []),
                         self.measures_section(), self.truth_section(analysis),
                         *[e for e in [self.explorer()] if e is not None], self.facts_section()]
         with timed(self.seconds, "peers"):
@@ -616,7 +619,7 @@ class _Builder:
         self.summary["warnings"] = list(self.all_run.warnings)
         with timed(self.seconds, "ros maps"):
             self.summary["ros_maps"] = export_best_maps(self.source, self.summary, self.out)  # map_server pairs
-        summary = _clean(self.summary)
+        summary = _clean(_in_page_order(self.summary))
         with timed(self.seconds, "waiting for the figures"):
             self.drawer.wait()  # the pages embed or link the figures
         with timed(self.seconds, "writing"):
@@ -627,6 +630,17 @@ class _Builder:
         return ReportOutcome(self.out, index, figures, run.complete, run.status, summary,
                              tuple(self.all_run.warnings), self.seconds, dict(self.drawer.seconds),
                              tuple(self.cached_figures))
+
+
+#: summary.json's keys in the order of the page's sections (which are computed in another order)
+SUMMARY_KEYS = ("run", "reproduction", "figure6", "tendencies", "vsdns", "derivative_best", "agreement_best",
+                "recommendation", "task", "truth", "facts", "figures", "notes", "warnings", "ros_maps")
+
+
+def _in_page_order(summary: dict) -> dict:
+    """``summary`` with :data:`SUMMARY_KEYS` first, in their order, then any other key as it came."""
+    rank = {key: i for i, key in enumerate(SUMMARY_KEYS)}
+    return dict(sorted(summary.items(), key=lambda item: rank.get(item[0], len(rank))))
 
 
 def _changed_inputs(run: Run) -> list[str]:

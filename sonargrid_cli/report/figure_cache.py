@@ -133,7 +133,10 @@ def copy_or_draw(figure, path: Path, draw) -> bool:
     (True), or else drawn by ``draw(fn, *args, path=)`` (a :class:`~.drawing.Drawer`'s) and kept
     there (False)."""
     directory = cache_directory()
-    entry = None if directory is None else entry_path(directory, figure.name, figure.inputs)
+    try:
+        entry = None if directory is None else entry_path(directory, figure.name, figure.inputs)
+    except OSError:  # a source file gone while the sources were stamped: no key, no cache
+        entry = None
     if entry is not None and copy_cached(entry, path):
         return True
     draw(draw_and_keep, figure.draw, *figure.args(), path=path, entry=entry)

@@ -126,6 +126,26 @@ def test_every_section_and_figure(reported):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("cache", ["kept", "unwritable"])
+def test_the_model_figures_from_the_cache_or_without_one_make_the_same_report(reported, tmp_path, monkeypatch,
+                                                                              cache):
+    """The fixture's report kept the model figures in the session's cache (``conftest``): copied from
+    there, or drawn again where no cache can be written, the report is the same to the byte."""
+    from sonargrid_cli.report import figure_cache
+
+    d, out, _, _ = reported
+    if cache == "unwritable":
+        (tmp_path / "file").write_text("not a directory")
+        monkeypatch.setenv(figure_cache.ENV_VAR, str(tmp_path / "file" / "cache"))
+    again = build_report(d / "run", tmp_path / "again")
+    models = FIGURES[:4]
+    assert again.cached_figures == (tuple(models) if cache == "kept" else ())
+    assert set(again.figure_seconds).isdisjoint(models) == (cache == "kept")
+    for name in ("index.html", "summary.json", "summary.md", *[f"figures/{f}.png" for f in FIGURES]):
+        assert (tmp_path / "again" / name).read_bytes() == (out / name).read_bytes(), name
+
+
+@pytest.mark.slow
 def test_summary_numbers_equal_our_own(reported):
     _, _, summary, frame = reported
     check_numbers(summary, frame)
@@ -279,6 +299,27 @@ def test_incomplete_run_with_a_failed_point(reported, tmp_path):
     check_numbers(outcome.summary, part)
     result = CliRunner().invoke(main, ["report", str(run), "--out", str(tmp_path / "rep2")])
     assert result.exit_code == 0 and "warning: the run is interrupted" in result.stderr
+
+
+@pytest.mark.parametrize("cone", [40.0, 6.0])
+def test_figure6_maps_walk_log_as_table_when_it_serves_them(tmp_path, cone):
+    """Figure 6's two maps come from log a's table (the other maps'), or, where the sweep's cones are
+    all narrower than Figure 6's, from one table of their own: the maps of ``map_log`` either way."""
+    from sonargrid_cli.geometry import build_table, sensor_readings
+    from sonargrid_cli.logs import read_log
+    from sonargrid_cli.mapping import grid_for_log, map_log
+    from sonargrid_cli.models import ParameterizedModel, StandardModel
+
+    room_log(tmp_path / "a.sonarlog", 30, seed=1)
+    log = read_log(tmp_path / "a.sonarlog")
+    grid = grid_for_log(log, 0.1)
+    table_a = build_table(sensor_readings(log), grid, cone, 1.5)
+    source = SimpleNamespace(table=lambda: table_a, config=lambda: SimpleNamespace(max_range_policy="drop"))
+    models = (StandardModel(beta=15.0, tolerance=1.0, max_occupied=0.98, max_range=50.0),
+              ParameterizedModel(**build.FIG6_PROPOSED))
+    maps = build._Builder.figure6_maps(SimpleNamespace(source=source), log, grid, models)
+    for model, got in zip(models, maps):
+        np.testing.assert_array_equal(got, map_log(log, model, grid).posterior)
 
 
 @pytest.mark.parametrize("make", ["missing", "empty", "file"])

@@ -21,7 +21,7 @@ import yaml
 
 from ..errors import InputError, ParameterError, SonargridError
 from ..metrics import map_score, split_truth
-from . import figures_models, figures_sweep
+from . import figure_cache, figures_models, figures_sweep
 from .drawing import Drawer
 from .timing import timed
 from .document import Document, Figure, Pre, Section, Table, Text
@@ -54,6 +54,7 @@ class ReportOutcome:
     #: wall and CPU seconds of each phase of this process, and of each figure where it was drawn (``timing``)
     seconds: dict = dataclasses.field(default_factory=dict)
     figure_seconds: dict = dataclasses.field(default_factory=dict)
+    cached_figures: tuple[str, ...] = ()  # the figures copied from the figure cache (``figure_cache``)
 
 
 def _clean(value):
@@ -129,6 +130,7 @@ class _Builder:
         self.summary: dict = {}
         self.notes: list[str] = []
         self.seconds: dict[str, tuple[float, float]] = {}  # per phase (``timing``)
+        self.cached_figures: list[str] = []  # copied from the figure cache, not drawn
 
     def fig(self, name: str) -> Path:
         return self.fig_dir / f"{name}.png"
@@ -136,6 +138,13 @@ class _Builder:
     def draw(self, fn, *args, name: str, **kwargs) -> Path:
         """Figure ``name``, drawn by ``fn`` (in a worker process where there are some: ``drawing``)."""
         return self.drawer.draw(fn, *args, path=self.fig(name), **kwargs)
+
+    def model_figure(self, figure: figures_models.ModelFigure) -> Path:
+        """A figure that is the same for every run: copied from the figure cache, else drawn and kept there."""
+        path = self.fig(figure.name)
+        if figure_cache.copy_or_draw(figure, path, self.drawer.draw):
+            self.cached_figures.append(figure.name)
+        return path
 
     def map_or_note(self, section: Section, what: str, get):
         """A map from ``get()``, or None with a note in the section when it cannot be had."""
@@ -157,19 +166,19 @@ class _Builder:
         s = Section("models", "1. The sensor models")
         s.add(Text("Lengths are in grid cells (the paper's units), angles in degrees; red is occupied "
                    "(P(s|O) > 0.5), blue empty, white unknown (0.5)."))
-        s.add(Figure(self.draw(figures_models.figure2, figures_models.figure2_views(), name="fig2_standard_model"),
+        s.add(Figure(self.model_figure(figures_models.FIGURE2),
                      "Figure 2: Murphy's standard model (eqs. 1-4) for one reading, as a 2D image (left) and a 3D "
                      "surface (right). Note the red cells at the outer corners of the empty Region 2 and the blue "
                      "cells at the corners of Region 1: the discrepancies the paper criticises."))
-        s.add(Figure(self.draw(figures_models.figure3, name="fig3_standard_axis"),
+        s.add(Figure(self.model_figure(figures_models.FIGURE3),
                      "Figure 3: the standard model along its acoustic axis (alpha = 0) for s = 5, Max_occupied = "
                      "0.9, tolerance ±0.5. Region 1 is highest at its near edge, not at the echo, and Region 2 "
                      "starts at exactly 0, so a cell seen empty once can never be updated again."))
-        s.add(Figure(self.draw(figures_models.figure5, figures_models.figure5_views(), name="fig5_proposed_model"),
+        s.add(Figure(self.model_figure(figures_models.FIGURE5),
                      "Figure 5: the proposed parameterised model at s = 7.5 cells with the Figure 6 parameters, "
                      "2D (left) and 3D (right): the peak is at the echo, Region 2 stays below 0.5 and Region 1 "
                      "above it everywhere in the cone."))
-        s.add(Figure(self.draw(figures_models.proposed_profiles, name="proposed_profiles"),
+        s.add(Figure(self.model_figure(figures_models.PROFILES),
                      "The proposed model's parameters: along the axis (left) P1 is the lowest value at r = 0, P2 "
                      "the margin between known and unknown (0.5 ± P2), P3 the half-width of Region 1 and P4 the "
                      "peak at r = s; across the cone (right) the value falls linearly to 0.5 at alpha = P5."))
@@ -179,17 +188,13 @@ class _Builder:
     def compare_section(self) -> Section:
         s = Section("compare", "2. Standard against proposed (Figure 6)")
         try:
-            from ..mapping import map_extent, map_log, model_for_log, remap
+            from ..mapping import model_for_log
 
-            cfg = self.source.config()
             grid = self.source.grid()
             log = self.source.frame().logs["a"]
             std_model = model_for_log("standard", FIG6_STANDARD, log, grid.resolution)
             prop_model = model_for_log("proposed", FIG6_PROPOSED, log, grid.resolution)
-            std_run = map_log(log, std_model, grid, cfg.max_range_policy)
-            prop = (remap(std_run, prop_model) if map_extent(prop_model) == map_extent(std_model)  # beta = P5,
-                    else map_log(log, prop_model, grid, cfg.max_range_policy)).posterior  # tolerance = P3: one table
-            std = std_run.posterior
+            std, prop = self.figure6_maps(log, grid, (std_model, prop_model))
         except SonargridError as exc:
             s.add(Text(f"Figure 6 could not be built from the logs: {exc}", "warning"))
             return s
@@ -223,6 +228,19 @@ class _Builder:
         self.summary["figure6"] = facts
         return s
 
+    def figure6_maps(self, log, grid, models) -> list[np.ndarray]:
+        """The maps of log a under ``models`` from one table: log a's, which every other map walks,
+        where it serves them (the same maps as tables of their own extent), else one of their widest
+        extent."""
+        from ..geometry import build_table, sensor_readings
+        from ..mapping import map_extent, map_table, serves
+
+        table = self.source.table()
+        if table.grid != grid or not all(serves(table, m) for m in models):  # a sweep narrower than Figure 6
+            cone, region1 = (max(extents) for extents in zip(*(map_extent(m) for m in models)))
+            table = build_table(sensor_readings(log), grid, cone, region1, self.source.config().max_range_policy)
+        return [map_table(table, m).posterior for m in models]
+
     @_timed
     def vsdns_section(self, tables: dict | None) -> Section:
         s = Section("vsdns", "3. VSDNS over the sweep (Figures 7 and 8, Tables 1 and 2)")
@@ -239,6 +257,11 @@ class _Builder:
         s.add(Table("Figure 7's bin table: each bin's VSDNS interval and how many parameter sets fall in it.",
                     ("bin", "from", "to", "sets"),
                     tuple((r["bin"], r["from"], r["to"], r["count"]) for r in tables["histogram"])))
+        # the tendencies' figure needs no map: asked for before Figure 8's maps, it is drawn while they are built
+        rows_t = tendencies(run, "vsdns", [r["point"] for r in tables["table2"]])
+        self.summary["tendencies"] = rows_t
+        tendencies_png = (self.draw(figures_sweep.tendencies_figure, run.results, rows_t, tables["lowest_bin"]["to"],
+                                    name="vsdns_tendencies") if rows_t else None)
         model_note = ("P1 = 1 - P4 is tied in the sweep; P3 is the half-width of Region 1 (the paper's Table 1 "
                       "lists 2·P3). " if run.model == "proposed" else
                       "This is a standard-model sweep: the optimum is over its own parameters. ")
@@ -273,13 +296,8 @@ class _Builder:
                          "Figure 8: the maps of Table 1's three choices: (d) the mean of the lowest bin's sets, (e) "
                          "the set with the minimum VSDNS, (f) the set nearest the mean VSDNS (the paper's "
                          "sub-figure letters)."))
-        # tendencies
-        lowest = [r["point"] for r in tables["table2"]]
-        rows_t = tendencies(run, "vsdns", lowest)
-        self.summary["tendencies"] = rows_t
         if rows_t:
-            s.add(Figure(self.draw(figures_sweep.tendencies_figure, run.results, rows_t, tables["lowest_bin"]["to"],
-                                   name="vsdns_tendencies"),
+            s.add(Figure(tendencies_png,
                          "The stability test: VSDNS of every set (grey dots) against each swept parameter, with the "
                          "mean (blue) and minimum (red) at each value; the dotted line is the top of the lowest bin."))
             s.add(Text("Tendencies: " + tendency_sentence(rows_t)))
@@ -578,8 +596,11 @@ class _Builder:
             self.summary["reproduction"] = [
                 {"caption": b.caption, "columns": list(b.columns), "rows": [list(r) for r in b.rows]}
                 if isinstance(b, Table) else {"text": b.text} for b in reproduced.blocks]
-        doc.sections = [self.models_section(), self.compare_section(), self.vsdns_section(tables),
-                        *([reproduced] if reproduced is not None else []),
+        # computed in this order, shown in the page's: Section 3 asks for two figures that need no map
+        # before it builds the first maps (numba loading its kernels, log a's table: about a second of
+        # CPU), so the drawing workers are busy meanwhile
+        models, vsdns = self.models_section(), self.vsdns_section(tables)
+        doc.sections = [models, self.compare_section(), vsdns, *([reproduced] if reproduced is not None else []),
                         self.measures_section(), self.truth_section(analysis),
                         *[e for e in [self.explorer()] if e is not None], self.facts_section()]
         with timed(self.seconds, "peers"):
@@ -598,7 +619,7 @@ class _Builder:
         self.summary["warnings"] = list(self.all_run.warnings)
         with timed(self.seconds, "ros maps"):
             self.summary["ros_maps"] = export_best_maps(self.source, self.summary, self.out)  # map_server pairs
-        summary = _clean(self.summary)
+        summary = _clean(_in_page_order(self.summary))
         with timed(self.seconds, "waiting for the figures"):
             self.drawer.wait()  # the pages embed or link the figures
         with timed(self.seconds, "writing"):
@@ -607,7 +628,19 @@ class _Builder:
             index = self.out / "index.html"
             index.write_text(render_html(doc), encoding="utf-8")
         return ReportOutcome(self.out, index, figures, run.complete, run.status, summary,
-                             tuple(self.all_run.warnings), self.seconds, dict(self.drawer.seconds))
+                             tuple(self.all_run.warnings), self.seconds, dict(self.drawer.seconds),
+                             tuple(self.cached_figures))
+
+
+#: summary.json's keys in the order of the page's sections (which are computed in another order)
+SUMMARY_KEYS = ("run", "reproduction", "figure6", "tendencies", "vsdns", "derivative_best", "agreement_best",
+                "recommendation", "task", "truth", "facts", "figures", "notes", "warnings", "ros_maps")
+
+
+def _in_page_order(summary: dict) -> dict:
+    """``summary`` with :data:`SUMMARY_KEYS` first, in their order, then any other key as it came."""
+    rank = {key: i for i, key in enumerate(SUMMARY_KEYS)}
+    return dict(sorted(summary.items(), key=lambda item: rank.get(item[0], len(rank))))
 
 
 def _changed_inputs(run: Run) -> list[str]:

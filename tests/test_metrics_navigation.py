@@ -208,3 +208,25 @@ def test_refusals():
                 dict(min_distance_mm=float("nan")), dict(seed=-1), dict(pairs=2.5)):
         with pytest.raises(ParameterError):
             NavigationOptions(**bad)
+
+
+def test_the_truth_is_planned_once_for_every_batch_of_one_truth(monkeypatch):
+    """The truth's pairs and true paths are kept per process: a second batch of maps on the same
+    truth plans only its maps, and gets the scores it gets alone; another truth is planned anew."""
+    from sonargrid_cli.metrics import navigation
+
+    occupied, observable = two_rooms()
+    closed, _ = two_rooms(door=False)
+    maps = np.stack([as_map(occupied), as_map(closed)])
+    navigation._truth_plan.cache_clear()
+    alone = [navigation_scores(m[None], occupied, observable, RES, NavigationOptions()) for m in maps]
+    planned = []
+    original = navigation.plan_pairs
+    monkeypatch.setattr(navigation, "plan_pairs", lambda free, *rest: planned.append(len(free)) or original(free, *rest))
+    together = navigation_scores(maps, occupied, observable, RES, NavigationOptions())
+    assert planned == [2, 2]  # the two variants of the two maps; the truth's plan was kept
+    for k, scores in enumerate(alone):
+        for name in NAVIGATION_COLUMNS:
+            assert together[name][k] == scores[name][0]
+    navigation_scores(maps, closed, observable, RES, NavigationOptions())
+    assert planned == [2, 2, 1, 2, 2]  # a new truth: planned first

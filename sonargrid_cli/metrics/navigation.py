@@ -54,6 +54,7 @@ S. Thrun, W. Burgard and D. Fox, *Probabilistic Robotics*, MIT Press, 2005, sect
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
@@ -341,6 +342,25 @@ def _pair_scores(lengths, collides, true_lengths, has_goal) -> tuple[np.ndarray,
             np.where(n_success > 0, mean_ratio, np.nan))
 
 
+@functools.lru_cache(maxsize=4)
+def _truth_plan(occupied: bytes, observable: bytes, shape: tuple[int, int], resolution_m: float,
+                options: NavigationOptions):
+    """What :func:`navigation_scores` plans in the truth alone: the footprint stencil, the inflated
+    truth, the start-goal pairs and their true lengths (shared: not to be written to; left
+    writeable so that the planner keeps the argument types it is compiled for).
+
+    The same for every batch of a sweep, so kept per process (keyed on the truth's bytes):
+    the truth's planning and pair drawing were about a tenth of the navigation's time on the
+    largest bundled grid, repeated for every batch."""
+    true_occupied = np.frombuffer(occupied, dtype=bool).reshape(shape)
+    seen = np.frombuffer(observable, dtype=bool).reshape(shape)
+    stencil = footprint_offsets(options.robot_radius_mm, resolution_m)
+    truth_blocked = inflate(true_occupied | ~seen, stencil)
+    starts, goals = draw_pairs(~truth_blocked, resolution_m, options)
+    true_lengths, _ = plan_pairs((~truth_blocked)[None], starts, goals, truth_blocked)
+    return stencil, truth_blocked, starts, goals, true_lengths
+
+
 def navigation_scores(maps, occupied, observable, resolution_m, options) -> dict[str, np.ndarray]:
     """Plan the truth's start-goal pairs on every map and judge the paths in the truth.
 
@@ -380,10 +400,8 @@ def navigation_scores(maps, occupied, observable, resolution_m, options) -> dict
     if true_occupied.shape != stack.shape[1:] or seen.shape != stack.shape[1:]:
         raise MetricInputError(f"occupied and observable must have the maps' shape {stack.shape[1:]}, got "
                                f"{true_occupied.shape} and {seen.shape}")
-    stencil = footprint_offsets(options.robot_radius_mm, resolution_m)
-    truth_blocked = inflate(true_occupied | ~seen, stencil)
-    starts, goals = draw_pairs(~truth_blocked, resolution_m, options)
-    true_lengths, _ = plan_pairs((~truth_blocked)[None], starts, goals, truth_blocked)
+    stencil, truth_blocked, starts, goals, true_lengths = _truth_plan(
+        true_occupied.tobytes(), seen.tobytes(), seen.shape, float(resolution_m), options)
     has_goal = goals >= 0
     map_blocked = inflate(stack > options.threshold, stencil)
     scores = {}

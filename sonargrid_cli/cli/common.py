@@ -12,6 +12,9 @@ from ..atomic import naming_output, write_error_reason  # noqa: F401 (naming_out
 from ..errors import SonargridError
 from ..se2 import check_pose
 
+#: The exit status of a command stopped by Ctrl-C or SIGTERM (128 + SIGINT, as a shell reports it).
+EXIT_INTERRUPTED = 130
+
 
 def one_line(message: str) -> str:
     """``message`` on one line: a safety net for messages that carry a multi-line text."""

@@ -7,10 +7,9 @@ from pathlib import Path
 import click
 
 from ..resources import CONFIGS_DIR
-from .common import one_line_errors, scheduler_option
+from .common import EXIT_INTERRUPTED, one_line_errors, scheduler_option
 
 DEFAULT_STUDY = CONFIGS_DIR / "study.yaml"
-EXIT_INTERRUPTED = 130
 
 
 @click.command("study")

@@ -10,12 +10,11 @@ import click
 
 from .. import _early_sigterm
 from ..resources import CONFIGS_DIR
-from .common import one_line_errors, scheduler_option
+from .common import EXIT_INTERRUPTED, one_line_errors, scheduler_option
 
 DEFAULT_CONFIG = CONFIGS_DIR / "paper.yaml"
 EXIT_SOME_FAILED = 3
 EXIT_INCOMPLETE = 4
-EXIT_INTERRUPTED = 130
 INTERRUPTED = "interrupted: run the same command again to finish the remaining points"
 
 
